@@ -1,0 +1,341 @@
+"""The one configuration schema of the toolkit.
+
+Every study describes its beam, its test and its numerics with the keys below.
+Defaults come from the seed (the supplementary text of Yan et al., Materials
+Horizons 2024) and from ../shared/notes/definitions.md; each key carries its
+unit in its name and its source next to its default.
+
+Resolution order: schema defaults <- user TOML file (only the keys it names)
+<- ``--set key=value`` overrides.  ``validate`` refuses what cannot exist
+with a one-line message naming the key, the value and what is allowed.
+
+Units: the keys are in the units their names say (mm, deg, GPa, N); code that
+needs SI calls ``si(cfg)`` which returns metres, radians, pascals and newtons.
+"""
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+
+class ConfigError(ValueError):
+    """A configuration value that cannot be used; str() is the one-line message."""
+
+
+@dataclass(frozen=True)
+class Param:
+    key: str
+    kind: type
+    default: Any
+    unit: str
+    source: str
+    doc: str
+    choices: tuple = field(default_factory=tuple)
+    # (low, high, low_inclusive, high_inclusive); None = unbounded side
+    bounds: tuple | None = None
+
+
+_POS = (0.0, None, False, None)          # > 0
+_NONNEG = (0.0, None, True, None)        # >= 0
+_POS_INT = (1, None, True, None)         # >= 1
+
+TEST_TYPES = ("bending", "tensile", "compressive")
+RESOLUTIONS = ("fast", "default", "fine")
+STRING_LAWS = ("linear",)
+
+# Default travel of each test (definitions.md "Tests"): bending 20 mm (Text S1),
+# tensile 1 mm (Fig. S4), compressive 0.5 mm (Fig. S5).
+DEFAULT_TRAVEL_MM = {"bending": 20.0, "tensile": 1.0, "compressive": 0.5}
+
+SCHEMA: tuple[Param, ...] = (
+    # -- bead (Fig. S1, Table S1, Table S5) --------------------------------
+    Param("bead.count", int, 11, "-", "Table S1 (11 beads; the first is the fixed base, Table S5)",
+          "number of beads including the fixed base bead", bounds=(2, None, True, None)),
+    Param("bead.length_mm", float, 15.0, "mm", "Table S1", "bead length L (axial pitch of seated beads)", bounds=_POS),
+    Param("bead.outer_diameter_mm", float, 15.0, "mm", "Table S1", "outer diameter Do", bounds=_POS),
+    Param("bead.inner_diameter_mm", float, 0.78, "mm", "Table S1", "bore diameter Di", bounds=_POS),
+    Param("bead.cone_angle_deg", float, 40.0, "deg", "Table S1 (proposed design); 90 = flat conventional bead",
+          "angle between the conical face and the bead axis", bounds=(0.0, 90.0, False, True)),
+    Param("bead.edge_radius_mm", float, 0.05, "mm", "Text S1 (0.05 mm in the 40/90 deg comparisons); Text S2 studies 0.5-1.2",
+          "radius Rp of the rounded bead edges (0 = sharp)", bounds=_NONNEG),
+    Param("bead.youngs_modulus_GPa", float, 0.571, "GPa", "Table S1 (resin, Text S4)", "Young's modulus of the bead resin", bounds=_POS),
+    Param("bead.poisson_ratio", float, 0.4, "-", "Table S1", "Poisson's ratio of the bead resin", bounds=(0.0, 0.5, True, False)),
+    Param("bead.density_kg_m3", float, 1000.0, "kg/m3", "Table S5", "density of the bead resin", bounds=_POS),
+    # -- string (Table S1, Texts S4-S5) -------------------------------------
+    Param("string.diameter_mm", float, 0.55, "mm", "Table S1", "nylon string diameter", bounds=_POS),
+    Param("string.length_mm", float, 380.0, "mm", "Table S1, Text S4",
+          "total string length from the tip bead to the force stand", bounds=_POS),
+    Param("string.axial_law", str, "linear", "-", "issue 3 (linear now; Ogden and hysteretic laws plug in later)",
+          "axial law of the string elements", choices=STRING_LAWS),
+    Param("string.youngs_modulus_GPa", float, 4.08, "GPa",
+          "tangent modulus at 50 N of the Ogden fit of Table S3 (mu in Pa), computed by ccpj.string_law.ogden_tangent_modulus; tests recompute it",
+          "Young's modulus of the linear string law", bounds=_POS),
+    Param("string.density_kg_m3", float, 1140.0, "kg/m3", "nylon 6,6 handbook value (the seed gives none)",
+          "string density", bounds=_POS),
+    # -- friction (Table S2, Text S2) ----------------------------------------
+    Param("friction.bead_bead", float, 0.15, "-", "Table S2 (calibrated by the seed's FE)", "bead-bead Coulomb friction", bounds=_NONNEG),
+    Param("friction.string_bead", float, 0.1, "-", "Text S2", "string-bead (bore) Coulomb friction", bounds=_NONNEG),
+    Param("friction.indenter_bead", float, 0.1, "-", "Text S2", "indenter-bead Coulomb friction", bounds=_NONNEG),
+    # -- test protocol (Figs. S17-S18, Text S3, Text S10) --------------------
+    Param("test.type", str, "bending", "-", "Figs. S17-S18", "which test to run", choices=TEST_TYPES),
+    Param("test.pretension_N", float, 50.0, "N", "Text S1, Table S5", "string tension reached before the string end is held", bounds=_NONNEG),
+    Param("test.max_displacement_mm", float, 0.0, "mm",
+          "Text S1 (bending 20), Fig. S4 (tensile 1), Fig. S5 (compressive 0.5); 0 = that default for test.type",
+          "indenter / crosshead travel", bounds=_NONNEG),
+    Param("test.indenter_offset_mm", float, 7.5, "mm", "Text S10",
+          "indenter position behind the front edge of the tip bead's outer cylinder", bounds=_NONNEG),
+    Param("test.indenter_speed_mm_s", float, 50.0, "mm/s", "chosen: quasi-static check in issue 3 (halving it must change F(20 mm) < 3 %)",
+          "indenter speed; the seed's Instron tests are slower, DEM keeps inertia negligible instead", bounds=_POS),
+    Param("test.gravity", bool, True, "-", "Text S1 (beam tested against gravity)", "apply gravity (9.81 m/s2, -z)"),
+    # -- numerics ------------------------------------------------------------
+    Param("numerics.resolution", str, "default", "-", "issue 2", "probe / facet / string resolution preset", choices=RESOLUTIONS),
+    Param("numerics.damping", float, 0.0, "-", "yade-facts.md (damping inflates the loop): 0 by default",
+          "NewtonIntegrator non-viscous damping", bounds=(0.0, 1.0, True, False)),
+    Param("numerics.timestep_safety", float, 0.3, "-", "yade-facts.md (GlobalStiffnessTimeStepper at 0.5 was unstable with heavy strings)",
+          "fraction of the critical time step used", bounds=(0.0, 1.0, False, True)),
+    Param("numerics.string_density_scale", float, 100.0, "-", "yade-facts.md (x100 left F(20 mm) unchanged, 4.75 vs 4.74 N)",
+          "mass scaling of the string nodes to lift the time step", bounds=_POS),
+    # -- output --------------------------------------------------------------
+    Param("output.sample_every_mm", float, 0.05, "mm", "chosen", "indenter travel between recorded samples", bounds=_POS),
+    Param("output.vtk", bool, False, "-", "chosen", "write VTK files for ParaView"),
+    Param("output.vtk_every_mm", float, 1.0, "mm", "chosen", "indenter travel between VTK snapshots", bounds=_POS),
+)
+
+PARAMS: dict[str, Param] = {p.key: p for p in SCHEMA}
+
+
+# --------------------------------------------------------------------------
+# building a configuration
+# --------------------------------------------------------------------------
+
+def defaults() -> dict:
+    """Nested dict of all defaults, e.g. cfg['bead']['cone_angle_deg']."""
+    cfg: dict = {}
+    for p in SCHEMA:
+        section, name = p.key.split(".", 1)
+        cfg.setdefault(section, {})[name] = p.default
+    return cfg
+
+
+def _flatten(nested: dict, prefix: str = "") -> dict:
+    flat = {}
+    for k, v in nested.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict):
+            flat.update(_flatten(v, key + "."))
+        else:
+            flat[key] = v
+    return flat
+
+
+def _set(cfg: dict, key: str, value: Any) -> None:
+    section, name = key.split(".", 1)
+    cfg[section][name] = value
+
+
+def get(cfg: dict, key: str) -> Any:
+    section, name = key.split(".", 1)
+    return cfg[section][name]
+
+
+def _coerce(p: Param, value: Any, origin: str) -> Any:
+    """Type-check one value; text values (from --set) are parsed."""
+    if isinstance(value, str) and p.kind is not str:
+        text = value.strip()
+        try:
+            if p.kind is bool:
+                if text.lower() not in ("true", "false"):
+                    raise ValueError
+                value = text.lower() == "true"
+            elif p.kind is int:
+                value = int(text)
+            else:
+                value = float(text)
+        except ValueError:
+            raise ConfigError(f"{p.key} = {value!r} ({origin}): must be a {p.kind.__name__}") from None
+    if p.kind is float and isinstance(value, int) and not isinstance(value, bool):
+        value = float(value)
+    if p.kind is int and isinstance(value, float) and value.is_integer():
+        value = int(value)
+    if not isinstance(value, p.kind) or (p.kind is not bool and isinstance(value, bool)):
+        raise ConfigError(f"{p.key} = {value!r} ({origin}): must be a {p.kind.__name__}")
+    if p.kind is float and not math.isfinite(value):
+        raise ConfigError(f"{p.key} = {value!r} ({origin}): must be a finite number")
+    return value
+
+
+def _apply(cfg: dict, flat: dict, origin: str) -> None:
+    for key, value in flat.items():
+        if key not in PARAMS:
+            close = [k for k in PARAMS if k.split(".")[-1] == key.split(".")[-1]]
+            hint = f"; did you mean {close[0]}?" if close else "; see README 'Configuration'"
+            raise ConfigError(f"unknown key {key!r} ({origin}){hint}")
+        _set(cfg, key, _coerce(PARAMS[key], value, origin))
+
+
+def parse_override(text: str) -> tuple[str, str]:
+    if "=" not in text:
+        raise ConfigError(f"--set {text!r}: expected key=value, e.g. --set bead.cone_angle_deg=90")
+    key, value = text.split("=", 1)
+    return key.strip(), value.strip().strip('"').strip("'")
+
+
+def load(path: str | Path | None = None, overrides: list[str] | dict | None = None,
+         check: bool = True, overrides_origin: str = "--set") -> dict:
+    """Defaults, then the TOML file at ``path``, then overrides; validated."""
+    cfg = defaults()
+    if path is not None:
+        path = Path(path)
+        if not path.is_file():
+            raise ConfigError(f"--config {path}: no such file")
+        try:
+            with open(path, "rb") as fh:
+                user = tomllib.load(fh)
+        except tomllib.TOMLDecodeError as exc:
+            raise ConfigError(f"--config {path}: not valid TOML: {exc}") from None
+        _apply(cfg, _flatten(user), str(path))
+    if overrides:
+        items = overrides.items() if isinstance(overrides, dict) else (parse_override(o) for o in overrides)
+        _apply(cfg, dict(items), overrides_origin)
+    resolve(cfg)
+    if check:
+        validate(cfg)
+    return cfg
+
+
+def resolve(cfg: dict) -> dict:
+    """Fill values whose default depends on other keys (recorded resolved)."""
+    if cfg["test"]["max_displacement_mm"] == 0.0 and cfg["test"]["type"] in DEFAULT_TRAVEL_MM:
+        cfg["test"]["max_displacement_mm"] = DEFAULT_TRAVEL_MM[cfg["test"]["type"]]
+    return cfg
+
+
+# --------------------------------------------------------------------------
+# validation
+# --------------------------------------------------------------------------
+
+def _fmt(x: float) -> str:
+    return f"{x:.6g}"
+
+
+def _check_bounds(p: Param, v: Any) -> None:
+    if p.choices and v not in p.choices:
+        raise ConfigError(f"{p.key} = {v!r}: allowed values are {', '.join(map(repr, p.choices))}")
+    if p.bounds is None:
+        return
+    lo, hi, lo_in, hi_in = p.bounds
+    ok_lo = lo is None or (v >= lo if lo_in else v > lo)
+    ok_hi = hi is None or (v <= hi if hi_in else v < hi)
+    if not (ok_lo and ok_hi):
+        left = "" if lo is None else ("[" if lo_in else "(") + _fmt(lo)
+        right = "" if hi is None else _fmt(hi) + ("]" if hi_in else ")")
+        if lo is not None and hi is None:
+            allowed = (">= " if lo_in else "> ") + _fmt(lo)
+        elif lo is None:
+            allowed = ("<= " if hi_in else "< ") + _fmt(hi)
+        else:
+            allowed = f"in {left}, {right}"
+        raise ConfigError(f"{p.key} = {_fmt(v) if isinstance(v, float) else v}: must be {allowed} {p.unit}".rstrip())
+
+
+def validate(cfg: dict) -> dict:
+    """Refuse a configuration that cannot exist; returns cfg unchanged."""
+    flat = _flatten(cfg)
+    for key in flat:
+        if key not in PARAMS:
+            raise ConfigError(f"unknown key {key!r}")
+    for p in SCHEMA:
+        _check_bounds(p, _coerce(p, flat[p.key], "configuration"))
+    # cross-key checks: the bead and string geometry must exist
+    from ccpj.bead_geometry import BeadGeometry  # local import: geometry uses this module's errors
+    BeadGeometry.from_config(cfg)
+    b, s = cfg["bead"], cfg["string"]
+    if s["diameter_mm"] >= b["inner_diameter_mm"]:
+        raise ConfigError(f"string.diameter_mm = {_fmt(s['diameter_mm'])}: must be < bead.inner_diameter_mm "
+                          f"= {_fmt(b['inner_diameter_mm'])} (the string must pass through the bore)")
+    beam_mm = b["count"] * b["length_mm"]
+    if s["length_mm"] <= beam_mm:
+        raise ConfigError(f"string.length_mm = {_fmt(s['length_mm'])}: must exceed the beam length "
+                          f"bead.count x bead.length_mm = {_fmt(beam_mm)} mm")
+    return cfg
+
+
+# --------------------------------------------------------------------------
+# output helpers
+# --------------------------------------------------------------------------
+
+def to_toml(cfg: dict) -> str:
+    """The resolved configuration as TOML (saved next to every result)."""
+    lines = ["# resolved CCPJ configuration (every key, defaults included)"]
+    for section in cfg:
+        lines.append(f"\n[{section}]")
+        for name, v in cfg[section].items():
+            p = PARAMS[f"{section}.{name}"]
+            if isinstance(v, bool):
+                text = "true" if v else "false"
+            elif isinstance(v, str):
+                text = json.dumps(v)
+            else:
+                text = repr(v)
+            lines.append(f"{name} = {text}  # {p.unit}")
+    return "\n".join(lines) + "\n"
+
+
+def config_hash(cfg: dict) -> str:
+    """Stable hash of a resolved configuration (skips unchanged runs)."""
+    return hashlib.sha256(json.dumps(cfg, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def si(cfg: dict) -> dict:
+    """The values the engine needs, in SI units (m, rad, Pa, N, kg/m3)."""
+    b, s, f, t = cfg["bead"], cfg["string"], cfg["friction"], cfg["test"]
+    mm = 1e-3
+    return {
+        "bead_count": b["count"],
+        "bead_length": b["length_mm"] * mm,
+        "outer_radius": b["outer_diameter_mm"] * mm / 2,
+        "inner_radius": b["inner_diameter_mm"] * mm / 2,
+        "cone_angle": math.radians(b["cone_angle_deg"]),
+        "edge_radius": b["edge_radius_mm"] * mm,
+        "bead_E": b["youngs_modulus_GPa"] * 1e9,
+        "bead_nu": b["poisson_ratio"],
+        "bead_density": b["density_kg_m3"],
+        "string_radius": s["diameter_mm"] * mm / 2,
+        "string_length": s["length_mm"] * mm,
+        "string_E": s["youngs_modulus_GPa"] * 1e9,
+        "string_density": s["density_kg_m3"],
+        "mu_bead_bead": f["bead_bead"],
+        "mu_string_bead": f["string_bead"],
+        "mu_indenter_bead": f["indenter_bead"],
+        "pretension": t["pretension_N"],
+        "max_displacement": t["max_displacement_mm"] * mm,
+        "indenter_offset": t["indenter_offset_mm"] * mm,
+        "indenter_speed": t["indenter_speed_mm_s"] * mm,
+    }
+
+
+def readme_table() -> str:
+    """Markdown table of every parameter (README 'Configuration' is generated from this)."""
+    rows = ["| key | unit | default | allowed | source | meaning |", "| --- | --- | --- | --- | --- | --- |"]
+    for p in SCHEMA:
+        if p.choices:
+            allowed = ", ".join(p.choices)
+        elif p.bounds:
+            lo, hi, lo_in, hi_in = p.bounds
+            allowed = ("[" if lo_in else "(") + ("-inf" if lo is None else _fmt(lo)) + ", " + \
+                      ("inf" if hi is None else _fmt(hi)) + ("]" if hi_in else ")")
+        else:
+            allowed = p.kind.__name__
+        default = json.dumps(p.default) if isinstance(p.default, (str, bool)) else _fmt(p.default)
+        rows.append(f"| `{p.key}` | {p.unit} | {default} | {allowed} | {p.source} | {p.doc} |")
+    return "\n".join(rows)
+
+
+def copy_config(cfg: dict) -> dict:
+    return copy.deepcopy(cfg)

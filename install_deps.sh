@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# Install what the toolkit needs from Debian, and only what is missing.
+# Called by run_all.sh and tests/run.sh; safe to call again (a second call
+# checks and returns in well under a second).
+#   YADE 2023.02a and the Debian Python 3.11 stack it runs in.
+set -euo pipefail
+
+PACKAGES=(yade python3-numpy python3-scipy python3-pandas python3-matplotlib python3-stl python3-pytest)
+# optional extras, installed only when asked: chromium renders the report to PNG
+if [[ "${1:-}" == "--with-chromium" ]]; then PACKAGES+=(chromium); fi
+
+missing=()
+for pkg in "${PACKAGES[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$pkg")
+  fi
+done
+[[ ${#missing[@]} -eq 0 ]] && exit 0
+
+SUDO=""
+if [[ $(id -u) -ne 0 ]]; then
+  command -v sudo >/dev/null || { echo "install_deps.sh: missing ${missing[*]}; run as root or install them with apt-get" >&2; exit 1; }
+  SUDO=sudo
+fi
+echo "install_deps.sh: installing ${missing[*]} (apt-get)" >&2
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -q >&2
+$SUDO apt-get install -y -q "${missing[@]}" >&2
+echo "install_deps.sh: done" >&2

@@ -1,0 +1,10 @@
+#!/usr/bin/env bash
+# The test command: installs what is missing, then runs the whole suite
+# (reduced resolutions; under 20 minutes on 2 cores).
+#   bash tests/run.sh            all tests
+#   bash tests/run.sh -k mesh    any pytest arguments
+set -euo pipefail
+here="$(cd "$(dirname "$0")/.." && pwd)"
+"$here/install_deps.sh"
+cd "$here"
+exec /usr/bin/python3.11 -m pytest -q -p no:cacheprovider tests "$@"

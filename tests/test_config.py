@@ -1,0 +1,91 @@
+"""The configuration schema: defaults from the seed, overrides, refusals."""
+import math
+import tomllib
+
+import pytest
+
+from ccpj import config as C
+from ccpj.bead_geometry import BeadGeometry
+
+
+def test_defaults_are_the_seed_values():
+    cfg = C.load()
+    assert cfg["bead"]["count"] == 11
+    assert cfg["bead"]["length_mm"] == 15.0 and cfg["bead"]["outer_diameter_mm"] == 15.0
+    assert cfg["bead"]["inner_diameter_mm"] == 0.78 and cfg["bead"]["cone_angle_deg"] == 40.0
+    assert cfg["bead"]["youngs_modulus_GPa"] == 0.571 and cfg["bead"]["poisson_ratio"] == 0.4
+    assert cfg["string"]["diameter_mm"] == 0.55 and cfg["string"]["length_mm"] == 380.0
+    assert cfg["friction"] == {"bead_bead": 0.15, "string_bead": 0.1, "indenter_bead": 0.1}
+    assert cfg["test"]["type"] == "bending" and cfg["test"]["pretension_N"] == 50.0
+    assert cfg["test"]["max_displacement_mm"] == 20.0      # resolved from the test type
+    assert cfg["numerics"]["resolution"] == "default"
+
+
+def test_required_keys_exist():
+    required = """bead.count bead.length_mm bead.outer_diameter_mm bead.inner_diameter_mm bead.cone_angle_deg
+    bead.edge_radius_mm bead.youngs_modulus_GPa bead.poisson_ratio bead.density_kg_m3 string.diameter_mm
+    string.length_mm friction.bead_bead friction.string_bead friction.indenter_bead test.type
+    test.pretension_N test.max_displacement_mm numerics.resolution""".split()
+    assert set(required) <= set(C.PARAMS)
+    assert {"fast", "default"} <= set(C.PARAMS["numerics.resolution"].choices)
+
+
+def test_user_file_overrides_only_what_it_names(tmp_path):
+    f = tmp_path / "study.toml"
+    f.write_text("[bead]\ncone_angle_deg = 90\n[test]\ntype = 'tensile'\n")
+    cfg = C.load(f, ["test.pretension_N=70"])
+    assert cfg["bead"]["cone_angle_deg"] == 90.0 and cfg["bead"]["length_mm"] == 15.0
+    assert cfg["test"]["pretension_N"] == 70.0
+    assert cfg["test"]["max_displacement_mm"] == 1.0
+
+
+def test_resolved_config_round_trips_through_toml():
+    cfg = C.load(overrides=["bead.cone_angle_deg=60", "output.vtk=true"])
+    again = tomllib.loads(C.to_toml(cfg))
+    assert again == cfg
+    assert C.config_hash(again) == C.config_hash(cfg)
+
+
+@pytest.mark.parametrize("override, names", [
+    ("bead.cone_angle_deg=0", "bead.cone_angle_deg"),
+    ("bead.cone_angle_deg=95", "bead.cone_angle_deg"),
+    ("bead.cone_angle_deg=20", "bead.cone_angle_deg"),         # h = 20.6 mm > L
+    ("bead.inner_diameter_mm=16", "bead.inner_diameter_mm"),
+    ("bead.edge_radius_mm=-0.1", "bead.edge_radius_mm"),
+    ("bead.edge_radius_mm=5", "bead.edge_radius_mm"),
+    ("bead.length_mm=0", "bead.length_mm"),
+    ("bead.count=1", "bead.count"),
+    ("bead.count=2.5", "bead.count"),
+    ("string.diameter_mm=0.8", "string.diameter_mm"),          # >= bore
+    ("test.pretension_N=-5", "test.pretension_N"),
+    ("friction.bead_bead=-0.1", "friction.bead_bead"),
+    ("test.type=torsion", "test.type"),
+    ("bead.youngs_modulus_GPa=abc", "bead.youngs_modulus_GPa"),
+    ("output.vtk=maybe", "output.vtk"),
+    ("bead.cone_angel_deg=40", "bead.cone_angel_deg"),         # unknown key
+])
+def test_refusals_name_the_key(override, names):
+    with pytest.raises(C.ConfigError) as exc:
+        C.load(overrides=[override])
+    msg = str(exc.value)
+    assert names in msg and "\n" not in msg
+
+
+def test_wrong_type_in_file_is_refused(tmp_path):
+    f = tmp_path / "bad.toml"
+    f.write_text("[bead]\ncount = 'eleven'\n")
+    with pytest.raises(C.ConfigError, match="bead.count"):
+        C.load(f)
+
+
+def test_cone_depth_limit_is_exact():
+    # h = Ro / tan(alpha) < L  <=>  alpha > atan(Ro / L) = 26.565 deg for the default bead
+    limit = math.degrees(math.atan(7.5 / 15))
+    BeadGeometry.from_mm(15, 15, 0.78, limit + 0.01)
+    with pytest.raises(C.ConfigError):
+        BeadGeometry.from_mm(15, 15, 0.78, limit - 0.01)
+
+
+def test_readme_documents_every_parameter():
+    readme = (C.Path(__file__).resolve().parents[1] / "README.md").read_text()
+    assert C.readme_table() in readme, "README configuration table is stale: run python3 -m ccpj.docs"
