@@ -1,0 +1,308 @@
+"""Contact representation of one bead for YADE, in the bead frame (x = bead axis).
+
+YADE has no facet-facet contact, so a bead carries two kinds of members
+(../shared/notes/yade-facts.md):
+
+* **facets** on the surfaces that *receive* contact: the male cone (front
+  face), the female cone (back face) and, on the tip bead only, the top of the
+  outer cylinder (for the indenter);
+* **probe spheres** on the surfaces and edges that *make* contact:
+  - male-surface probes, one at the incentre of every triangle of the next
+    bead's female facets (so a probe starts as far as it can from a facet edge,
+    where a sphere would touch two triangles and feel double force), a probe
+    radius below the male face;
+  - male-tip edge probes, a ring on the fillet centre of the acute male tip
+    edge (corner C, at the bore), radius max(Rp, EDGE_PROBE_MIN_RADIUS), so the
+    sphere is the rounded edge itself;
+  - female-rim edge probes, a ring on the fillet centre of the acute female rim
+    (corner A, the outer edge of the cavity), which press on the previous
+    bead's male facets: the contact that holds a 40 deg joint closed
+    (yade-facts.md, hand calculation);
+* **bore guides**: two rings of small spheres inside each end of the bore that
+  keep the string (chained cylinders) in the bore.
+
+Contact stiffness: a Winkler mapping of the bead's elasticity, independent
+of every probe radius.  Each probe stands for a tributary patch A_i of the
+interface; its normal stiffness is
+
+    kn_i = E' A_i / t_c,      E' = E / (1 - nu^2),   t_c = pi a / 2,
+
+a layer of independent springs whose thickness t_c makes a patch of half-width
+a behave like a rigid punch on an elastic half-space (Boussinesq: k = 2 E' a =
+E' pi a^2 / t_c), with a = half the width of the conical face (the width over
+which the joint carries its load): t_c = 8.7 mm at 40 deg, 5.6 mm at 90 deg.
+This is the *local* compliance of the contact between two rigid beads, the
+quantity a DEM contact law stands for.  The beads' own body compliance (a
+closed joint of a continuous rod would have t = L = 15 mm) is not in the
+model: rigid clumps have none, and lumping it into the contacts instead lets
+concentrated contacts sink by more than 0.05 mm at 120 N (measured: 0.063 mm
+at 2.4 mm of travel, 40 deg, t = L).  Known consequence: a fully closed joint
+is stiffer than the continuum by L / t_c.  The faces are tiled without
+overlap: male-surface probes take the interior bands of the face, the two edge
+rings take the edge strips at either end, whose width w_e (edge_strip_width)
+makes an edge ring that carries the load alone as stiff as an elastic line
+contact.  Shear: ks/kn = (1 - nu)/2 (G/E' of
+the same layer).  Bore guides are line contacts of the bead resin: kn = E' x (string diameter).
+The indenter (the rounded edge of an acrylic plate, Fig. S17, across the
+bead's top: crossed cylinders) is a Hertz point contact linearised at 1 N,
+kn = (6 E*^2 R F)^(1/3) with R = sqrt(R_indenter Ro): ~2e5 N/m, stiff against
+the beam (~1e3 N/m) yet compliant enough that the contact does not chatter.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ccpj.bead_geometry import BeadGeometry
+
+EDGE_PROBE_MIN_RADIUS = 0.02e-3   # m: a sharp edge (Rp = 0) is a 0.02 mm fillet
+GUIDE_RADIUS = 0.15e-3            # m
+GUIDES_PER_RING = 6               # gap between guides (0.27 mm) < string diameter
+GUIDE_INSET = 0.5e-3              # m, guide rings sit this far inside each bore end
+INDENTER_SECTOR = math.radians(60)  # outer-cylinder facets within +-60 deg of the top
+MAX_EDGE_STRIP_FRACTION = 0.4       # of the face: the interior bands keep at least 20 %
+INDENTER_RADIUS = 2.0e-3            # m, rounded edge of the acrylic indenter plate
+ACRYLIC_E, ACRYLIC_NU = 3.0e9, 0.35  # handbook values for PMMA (the seed gives none)
+INDENTER_REFERENCE_FORCE = 1.0      # N, where the Hertz stiffness is linearised
+
+
+@dataclass(frozen=True)
+class Resolution:
+    azimuthal: int          # facet segments around the bead
+    bands: int              # interior radial bands of each conical face
+    edge_probes_per_segment: int
+    string_nodes_per_bead: int
+
+
+RESOLUTIONS = {
+    "fast": Resolution(azimuthal=12, bands=1, edge_probes_per_segment=1, string_nodes_per_bead=1),
+    "default": Resolution(azimuthal=24, bands=2, edge_probes_per_segment=2, string_nodes_per_bead=1),
+    "fine": Resolution(azimuthal=36, bands=3, edge_probes_per_segment=2, string_nodes_per_bead=2),
+}
+
+
+@dataclass
+class Probe:
+    center: np.ndarray      # bead frame, m
+    radius: float
+    kn: float               # N/m
+    role: str               # "male_surface", "male_tip_edge", "female_rim_edge"
+
+
+@dataclass
+class BeadLayout:
+    male_facets: np.ndarray     # (n, 3, 3) triangles, bead frame
+    female_facets: np.ndarray
+    outer_facets: np.ndarray    # top of the outer cylinder (indenter); used on the tip bead
+    probes: list
+    guides: list                # list of (center, radius)
+    guide_kn: float
+    indenter_kn: float
+    ks_ratio: float
+    surface_probe_radius: float
+    edge_probe_radius: float
+    layer_thickness: float = 0.0
+    edge_strip: float = 0.0
+
+
+def contact_layer_thickness(geom: BeadGeometry) -> float:
+    """t_c = pi a / 2 with a = half the width of the conical face (see module doc)."""
+    face_width = (geom.outer_radius - geom.inner_radius) / math.sin(geom.cone_angle)
+    return math.pi * (face_width / 2) / 2
+
+
+def edge_strip_width(layer: float, edge_radius: float) -> float:
+    """Width of the face strip an edge ring stands for, w_e = pi t_c / (2 ln(2 t_c / b)).
+
+    A rounded edge pressed on a face is a line contact.  The relative approach of
+    two elastic half-planes under a line load q, counted down to the depth t_c
+    of the contact layer, is q (2 / (pi E')) ln(2 t_c / b) (b: contact
+    half-width, taken as the edge radius, at least 0.05 mm).  A Winkler strip
+    of width w_e has the compliance q t_c / (E' w_e); equating the two makes the
+    edge ring as stiff as a line contact when it carries the load alone, while
+    a closed joint keeps the tiling (each patch of face counted once)."""
+    b = max(edge_radius, 0.05e-3)
+    return math.pi * layer / (2.0 * math.log(2.0 * layer / b))
+
+
+def indenter_stiffness(E: float, nu: float, outer_radius: float) -> float:
+    """Hertz crossed-cylinder contact of the indenter edge on the bead, linearised at
+    INDENTER_REFERENCE_FORCE: k = dF/d(delta) = (6 E*^2 R F)^(1/3)."""
+    e_star = 1.0 / ((1 - nu * nu) / E + (1 - ACRYLIC_NU ** 2) / ACRYLIC_E)
+    r_eq = math.sqrt(INDENTER_RADIUS * outer_radius)
+    return (6.0 * e_star ** 2 * r_eq * INDENTER_REFERENCE_FORCE) ** (1.0 / 3.0)
+
+
+def plane_strain_modulus(E: float, nu: float) -> float:
+    return E / (1.0 - nu * nu)
+
+
+def _face_frame(p0: np.ndarray, p1: np.ndarray):
+    """Unit generator from p0 to p1 in the (x, r) half-plane."""
+    d = p1 - p0
+    return d / np.linalg.norm(d), float(np.linalg.norm(d))
+
+
+def _revolve_point(x: float, r: float, phi: float) -> np.ndarray:
+    return np.array([x, r * math.cos(phi), r * math.sin(phi)])
+
+
+def _strip_triangles(p0, p1, n_az: int, phase: float) -> list:
+    """Triangles of the surface of revolution of segment p0-p1 ((x, r) points)."""
+    tris = []
+    for k in range(n_az):
+        a0 = phase + 2 * math.pi * k / n_az
+        a1 = phase + 2 * math.pi * (k + 1) / n_az
+        q00, q01 = _revolve_point(*p0, a0), _revolve_point(*p0, a1)
+        q10, q11 = _revolve_point(*p1, a0), _revolve_point(*p1, a1)
+        tris.append([q00, q10, q11])
+        tris.append([q00, q11, q01])
+    return tris
+
+
+def _incentre(tri: np.ndarray):
+    """(incentre, area, inradius) of a triangle."""
+    a = np.linalg.norm(tri[1] - tri[2])
+    b = np.linalg.norm(tri[0] - tri[2])
+    c = np.linalg.norm(tri[0] - tri[1])
+    centre = (a * tri[0] + b * tri[1] + c * tri[2]) / (a + b + c)
+    area = 0.5 * np.linalg.norm(np.cross(tri[1] - tri[0], tri[2] - tri[0]))
+    return centre, area, 2 * area / (a + b + c)
+
+
+def seat_on_facets(centre: np.ndarray, radius: float, facets: np.ndarray) -> np.ndarray:
+    """Move a probe along the normal of the facet under it so that it just touches it.
+
+    The facets are chords of the curved surface (inscribed polygon), up to
+    r (1 - cos(pi/N)) inside it: a probe laid out on the true surface would
+    stand off by that much (0.25 mm at the rim for N = 12) and a joint would
+    have to open that far before its edge caught."""
+    best, best_d, best_out = None, np.inf, np.inf
+    for tri in facets:
+        n = np.cross(tri[1] - tri[0], tri[2] - tri[0])
+        n /= np.linalg.norm(n)
+        d = float((centre - tri[0]) @ n)
+        foot = centre - d * n
+        # barycentric inside test of the foot point
+        v0, v1, v2 = tri[1] - tri[0], tri[2] - tri[0], foot - tri[0]
+        d00, d01, d11, d20, d21 = v0 @ v0, v0 @ v1, v1 @ v1, v2 @ v0, v2 @ v1
+        den = d00 * d11 - d01 * d01
+        v = (d11 * d20 - d01 * d21) / den
+        w = (d00 * d21 - d01 * d20) / den
+        # how far the foot is outside the triangle (0 inside), in barycentric units
+        out = max(0.0, -v, -w, v + w - 1)
+        if (out, abs(d)) < (best_out, best_d):
+            best, best_d, best_out = foot + np.sign(d if d != 0 else 1.0) * radius * n, abs(d), out
+    if best_out > 0.05:
+        raise ValueError("probe is over no facet of the surface it must press on")
+    return best
+
+
+def _conical_strip_area(p0, p1) -> float:
+    """Exact area of the surface of revolution of the straight segment p0-p1."""
+    return math.pi * (p0[1] + p1[1]) * float(np.linalg.norm(np.asarray(p1) - np.asarray(p0)))
+
+
+def _fillet_centre(corner, prev, nxt, radius):
+    u1 = (prev - corner) / np.linalg.norm(prev - corner)
+    u2 = (nxt - corner) / np.linalg.norm(nxt - corner)
+    theta = math.acos(float(np.clip(u1 @ u2, -1, 1)))
+    bis = (u1 + u2) / np.linalg.norm(u1 + u2)
+    return corner + bis * radius / math.sin(theta / 2), radius / math.tan(theta / 2)
+
+
+def bead_layout(geom: BeadGeometry, E: float, nu: float, string_radius: float,
+                resolution: str | Resolution = "default") -> BeadLayout:
+    res = RESOLUTIONS[resolution] if isinstance(resolution, str) else resolution
+    A, B, C, D = geom.corners
+    L = geom.length
+    Ep = plane_strain_modulus(E, nu)
+    layer = contact_layer_thickness(geom)
+    k_area = Ep / layer                              # N/m per m^2 of interface
+    n_az = res.azimuthal
+    # Phase of the facet grid: the top (phi = 90 deg, where the indenter and the
+    # pivot of a bent beam act) falls a quarter segment off a radial facet edge.
+    phase = math.pi / 2 - 2 * math.pi / n_az * 0.25
+
+    r_edge = max(geom.edge_radius, EDGE_PROBE_MIN_RADIUS)
+    cA, tA = _fillet_centre(A, D, B, r_edge)      # female rim: neighbours D (outer surface) and B
+    cC, tC = _fillet_centre(C, B, D, r_edge)      # male tip: neighbours B (bore) and D
+    # straight parts of the two conical faces (between the fillet tangent points)
+    uF, lenF = _face_frame(A, B)                   # female face, rim -> bore
+    uM, lenM = _face_frame(C, D)                   # male face, tip -> base
+    t_obtuse = geom.edge_radius / math.tan((math.pi - geom.cone_angle) / 2)
+    f0, f1 = A + uF * tA, B - uF * t_obtuse
+    m0, m1 = C + uM * tC, D - uM * t_obtuse
+
+    # the edge rings carry the strips of width w_e at either end of the face, the
+    # surface probes the interior bands (see edge_strip_width)
+    straight = float(np.linalg.norm(f1 - f0))
+    strip = min(edge_strip_width(layer, geom.edge_radius), MAX_EDGE_STRIP_FRACTION * straight)
+    band_pts_female = [f0 + uF * s for s in np.linspace(strip, straight - strip, res.bands + 1)]
+    female_facets = np.array(_strip_triangles(f0, f1, n_az, phase))
+    male_facets = np.array(_strip_triangles(m0, m1, n_az, phase))
+
+    # outward normal of the male face in the (x, r) plane (points into the next bead's cavity)
+    # (uM rotated by -90 deg: +x and +r components, away from the bead's material)
+    n_male = np.array([uM[1], -uM[0]])
+    # probe radius: only geometry (stiffness is set per probe); small against a band
+    r_surf = float(np.clip(0.25 * (straight - 2 * strip) / res.bands, 0.05e-3, 0.5e-3))
+
+    probes: list[Probe] = []
+    # male-surface probes: incentres of the next bead's female triangles (shifted by L
+    # into this bead's frame), moved a probe radius inside this bead along the male normal
+    n3 = lambda phi: np.array([n_male[0], n_male[1] * math.cos(phi), n_male[1] * math.sin(phi)])  # noqa: E731
+    for b in range(res.bands):
+        p0, p1 = band_pts_female[b], band_pts_female[b + 1]
+        for tri in _strip_triangles(p0, p1, n_az, phase):
+            tri = np.array(tri) + np.array([L, 0, 0])
+            centre, area, inradius = _incentre(tri)
+            phi = math.atan2(centre[2], centre[1])
+            # small against its triangle: a probe in the concave cavity must not
+            # reach the neighbouring facets
+            r_p = float(np.clip(0.5 * inradius, 0.05e-3, r_surf))
+            probes.append(Probe(centre - r_p * n3(phi), r_p, k_area * area, "male_surface"))
+    # edge rings: male tip (C) takes the strip next to the cavity bottom, female rim (A)
+    # the strip next to the rim; each ring's springs share the exact strip area
+    n_edge = n_az * res.edge_probes_per_segment
+    strip_tip = _conical_strip_area(band_pts_female[-1], f1)
+    strip_rim = _conical_strip_area(f0, band_pts_female[0])
+    shift = np.array([L, 0.0, 0.0])
+    for j in range(n_edge):
+        phi = phase + 2 * math.pi * (j + 0.5) / n_edge
+        # tip ring seated on the next bead's female facets, rim ring on the previous
+        # bead's male facets (both expressed in the frame of the facets)
+        tip = seat_on_facets(_revolve_point(*cC, phi), r_edge, female_facets + shift)
+        rim = seat_on_facets(_revolve_point(*cA, phi) + shift, r_edge, male_facets) - shift
+        probes.append(Probe(tip, r_edge, k_area * strip_tip / n_edge, "male_tip_edge"))
+        probes.append(Probe(rim, r_edge, k_area * strip_rim / n_edge, "female_rim_edge"))
+
+    # bore guides, at both ends of the bore
+    guides = []
+    hb = geom.bore_offset
+    for x in (hb + GUIDE_INSET, L + hb - GUIDE_INSET):
+        for j in range(GUIDES_PER_RING):
+            phi = 2 * math.pi * j / GUIDES_PER_RING
+            guides.append((_revolve_point(x, geom.inner_radius + GUIDE_RADIUS, phi), GUIDE_RADIUS))
+
+    # top of the outer cylinder, for the indenter (tip bead only)
+    tD = t_obtuse if geom.cone_angle < math.pi / 2 - 1e-9 else geom.edge_radius
+    o0 = np.array([tA if geom.cone_angle < math.pi / 2 - 1e-9 else geom.edge_radius, geom.outer_radius])
+    o1 = np.array([L - tD, geom.outer_radius])
+    outer = []
+    n_sector = max(2, int(round(n_az * 2 * INDENTER_SECTOR / (2 * math.pi))))
+    for k in range(n_sector):
+        a0 = math.pi / 2 - INDENTER_SECTOR + 2 * INDENTER_SECTOR * (k + 0.25) / n_sector
+        a1 = math.pi / 2 - INDENTER_SECTOR + 2 * INDENTER_SECTOR * (k + 1.25) / n_sector
+        q00, q01 = _revolve_point(*o0, a0), _revolve_point(*o0, a1)
+        q10, q11 = _revolve_point(*o1, a0), _revolve_point(*o1, a1)
+        outer += [[q00, q10, q11], [q00, q11, q01]]
+
+    return BeadLayout(
+        male_facets=male_facets, female_facets=female_facets, outer_facets=np.array(outer),
+        probes=probes, guides=guides,
+        guide_kn=Ep * 2 * string_radius, indenter_kn=indenter_stiffness(E, nu, geom.outer_radius),
+        ks_ratio=(1 - nu) / 2, surface_probe_radius=r_surf, edge_probe_radius=r_edge,
+        layer_thickness=layer, edge_strip=strip)

@@ -1,0 +1,256 @@
+"""Build a CCPJ beam in YADE from a resolved configuration.
+
+Geometry: bead k (k = 0 is the fixed base) occupies x in [k L, (k+1) L] at its
+outer radius; the beam axis is +x, gravity is -z, the indenter comes down in
+-z.  Every bead is one rigid clump of facets (receiving surfaces), probe
+spheres (contact-making surfaces and edges) and bore guides laid out by
+ccpj.contact_layout; the clump carries the bead's true mass and inertia.
+
+The string is a chain of GridNodes joined by GridConnections (chained
+cylinders) along the bore axis, glued to the tip bead, and continued behind
+the base bead by one long GridConnection to an anchor node: the free part of
+the 380 mm string as a lumped spring, so the tension changes during bending
+(Fig. S3).  Pulling the anchor in -x pretensions the string.
+
+Collision masks decide who may touch whom (bit pairs, alternating with the
+bead parity so that neighbours' probes never meet each other):
+    male probes of bead k   <->  female facets of bead k+1
+    female-rim probes of k+1 <-> male facets of bead k
+    bore guides of bead k   <->  string cylinders
+    indenter                <->  outer facets of the tip bead
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from yade_env import O, wrapper, utils
+from yade.gridpfacet import gridNode, gridConnection
+
+from ccpj.bead_geometry import BeadGeometry
+from ccpj.config import si
+from ccpj.contact_layout import GUIDE_RADIUS, INDENTER_RADIUS, RESOLUTIONS, BeadLayout, bead_layout
+from ccpj.string_law import string_area
+
+from yade.minieigenHP import Vector3 as V3  # noqa: E402
+GRAVITY = 9.81
+
+# mask bits
+MALE_E, MALE_O, RIM_E, RIM_O, GUIDE_E, GUIDE_O, INDENT = 1, 2, 4, 8, 16, 32, 64
+TINY_MASS = 1e-12      # kg, members of a clump (their inertia is overridden)
+MEMBER_DENSITY = 1e-6  # kg/m3 of probe and guide spheres: they must not weigh in the clump
+CARRIER_RADIUS = 1e-5  # m
+
+
+def masks(k: int) -> dict:
+    even = k % 2 == 0
+    return {
+        "male_probe": MALE_E if even else MALE_O,
+        "female_facet": MALE_O if even else MALE_E,
+        "rim_probe": RIM_E if even else RIM_O,
+        "male_facet": RIM_O if even else RIM_E,
+        "guide": GUIDE_E if even else GUIDE_O,
+    }
+
+
+@dataclass
+class Beam:
+    cfg: dict
+    geom: BeadGeometry
+    layout: BeadLayout
+    bead_ids: list = field(default_factory=list)          # clump ids, base first
+    probe_ids: list = field(default_factory=list)         # all probe member ids
+    bead_mass: float = 0.0
+    bead_inertia: tuple = (0.0, 0.0)                      # (axial, transverse)
+    centroid_x: float = 0.0                               # in the bead frame
+    node_ids: list = field(default_factory=list)          # string nodes, base -> tip
+    node_real_mass: list = field(default_factory=list)
+    anchor_id: int = -1
+    connection_ids: list = field(default_factory=list)
+    indenter_id: int = -1
+    indenter_x: float = 0.0
+    bore_planes: list = field(default_factory=list)       # per bead: the two bore-end x in bead frame
+    string_lengths: dict = field(default_factory=dict)
+
+    @property
+    def tip_id(self) -> int:
+        return self.bead_ids[-1]
+
+    def segment_pairs(self) -> list:
+        """Node pairs of the string, anchor first, tip last."""
+        ids = [self.anchor_id] + self.node_ids
+        return list(zip(ids[:-1], ids[1:]))
+
+    def tension(self, pair) -> float:
+        i = O.interactions[pair[0], pair[1]]
+        if i is None or not i.isReal:
+            return float("nan")
+        return float(i.phys.normalForce.norm())
+
+
+def _set_clump_mass(cid: int, mass: float, i_axial: float, i_trans: float) -> None:
+    """Give a clump the bead's true mass and inertia; YADE's clump frame is its own
+    principal frame, so find which local axis is the bead axis (world x)."""
+    c = O.bodies[cid]
+    c.state.mass = mass
+    ori = c.state.ori
+    dots = [abs((ori * V3(*e)).dot(V3(1, 0, 0))) for e in np.eye(3)]
+    axial = int(np.argmax(dots))
+    if dots[axial] < 1 - 1e-6:
+        raise RuntimeError(f"clump {cid}: no principal axis along the bead axis (cos = {dots[axial]:.6f})")
+    c.state.inertia = V3(*[i_axial if j == axial else i_trans for j in range(3)])
+
+
+def _materials(cfg: dict, layout: BeadLayout) -> dict:
+    s = si(cfg)
+    mats = {}
+    # Receiving facets: infinitely stiff, so that YADE's harmonic mean
+    # kn = 2 Ea Ra Eb Rb / (Ea Ra + Eb Rb) gives kn = 2 E_probe R_probe, and
+    # ks = 2 E_p R_p nu_p: the probe alone sets the stiffness (see contact_layout).
+    big_friction = math.atan(1e3)   # YADE takes the smaller friction angle of a pair
+    mats["facet"] = O.materials.append(wrapper.FrictMat(young=1e30, poisson=1.0, density=1.0,
+                                                        frictionAngle=big_friction, label="facet"))
+    s_area = string_area(2 * s["string_radius"])
+    mats["string"] = O.materials.append(wrapper.CohFrictMat(
+        young=s["string_E"], poisson=0.0, density=s["string_density"], frictionAngle=big_friction,
+        normalCohesion=1e300, shearCohesion=1e300, momentRotationLaw=False, label="string"))
+    # guide: kn = 2 a Eg Rg / (a + Eg Rg) with a = E_s R_s  ->  Eg Rg = kn a / (2a - kn)
+    a = s["string_E"] * s["string_radius"]
+    kn = layout.guide_kn
+    if kn >= 2 * a:
+        raise RuntimeError("bore guide stiffness exceeds what the string modulus allows")
+    mats["guide"] = O.materials.append(wrapper.FrictMat(
+        young=kn * a / (2 * a - kn) / GUIDE_RADIUS, poisson=layout.ks_ratio, density=MEMBER_DENSITY,
+        frictionAngle=math.atan(s["mu_string_bead"]), label="guide"))
+    mats["indenter"] = O.materials.append(wrapper.FrictMat(
+        young=layout.indenter_kn / (2 * INDENTER_RADIUS), poisson=layout.ks_ratio, density=1.0,
+        frictionAngle=math.atan(s["mu_indenter_bead"]), label="indenter"))
+    _ = s_area
+    return mats
+
+
+def _probe_material(cache: dict, kn: float, radius: float, ks_ratio: float, mu: float) -> int:
+    young = kn / (2 * radius)
+    key = round(young, 3)
+    if key not in cache:
+        cache[key] = O.materials.append(wrapper.FrictMat(young=young, poisson=ks_ratio, density=MEMBER_DENSITY,
+                                                         frictionAngle=math.atan(mu)))
+    return cache[key]
+
+
+def _member(body, mask: int):
+    body.mask = mask
+    body.state.mass = TINY_MASS
+    body.state.inertia = V3(TINY_MASS * 1e-6, TINY_MASS * 1e-6, TINY_MASS * 1e-6)
+    return body
+
+
+def build_beam(cfg: dict) -> Beam:
+    """Create bodies for the beam described by cfg (engines must already be set)."""
+    s = si(cfg)
+    res = RESOLUTIONS[cfg["numerics"]["resolution"]]
+    geom = BeadGeometry.from_config(cfg)
+    layout = bead_layout(geom, s["bead_E"], s["bead_nu"], s["string_radius"], res)
+    beam = Beam(cfg=cfg, geom=geom, layout=layout)
+    mats = _materials(cfg, layout)
+    mass, i_ax, i_tr = geom.inertia(s["bead_density"])
+    mats["carrier"] = O.materials.append(wrapper.FrictMat(
+        young=1.0, density=(mass / 2) / (4.0 / 3.0 * math.pi * CARRIER_RADIUS ** 3), label="carrier"))
+    probe_mats: dict = {}
+    beam.bead_mass, beam.bead_inertia, beam.centroid_x = mass, (i_ax, i_tr), geom.centroid_x
+    L, n = geom.length, s["bead_count"]
+    mu_bb = s["mu_bead_bead"]
+
+    for k in range(n):
+        x0 = k * L
+        shift = np.array([x0, 0.0, 0.0])
+        m = masks(k)
+        bodies = []
+        # mass carriers: two points on the axis put the centre of mass on the true
+        # centroid and make the bead axis a distinct principal axis.  YADE sums the
+        # clump's mass from its spheres' volume x density, so the carriers get a
+        # density that makes them weigh the bead; every other member weighs ~0.
+        d = 0.25 * L
+        for sign in (-1, 1):
+            c = utils.sphere(V3(x0 + geom.centroid_x + sign * d, 0, 0), CARRIER_RADIUS, material=mats["carrier"])
+            c.mask, c.bounded = 0, False
+            bodies.append(c)
+        for tri in layout.male_facets:
+            bodies.append(_member(utils.facet([V3(*(v + shift)) for v in tri], material=mats["facet"]), m["male_facet"]))
+        for tri in layout.female_facets:
+            bodies.append(_member(utils.facet([V3(*(v + shift)) for v in tri], material=mats["facet"]), m["female_facet"]))
+        if k == n - 1:
+            for tri in layout.outer_facets:
+                bodies.append(_member(utils.facet([V3(*(v + shift)) for v in tri], material=mats["facet"]), INDENT))
+        first_probe = len(bodies)
+        for p in layout.probes:
+            if k == n - 1 and p.role != "female_rim_edge":
+                continue        # the tip bead has no next bead to press on
+            if k == 0 and p.role == "female_rim_edge":
+                continue        # nor the base bead a previous one
+            mat = _probe_material(probe_mats, p.kn, p.radius, layout.ks_ratio, mu_bb)
+            mask = m["rim_probe"] if p.role == "female_rim_edge" else m["male_probe"]
+            bodies.append(_member(utils.sphere(V3(*(p.center + shift)), p.radius, material=mat), mask))
+        n_probes = len(bodies) - first_probe
+        for centre, radius in layout.guides:
+            bodies.append(_member(utils.sphere(V3(*(centre + shift)), radius, material=mats["guide"]), m["guide"]))
+        cid, member_ids = O.bodies.appendClumped(bodies)
+        beam.probe_ids += list(member_ids[first_probe:first_probe + n_probes])
+        _set_clump_mass(cid, mass, i_ax, i_tr)
+        beam.bead_ids.append(cid)
+        beam.bore_planes.append((geom.bore_offset, L + geom.bore_offset))
+    O.bodies[beam.bead_ids[0]].dynamic = False        # the base bead is held by the rig
+
+    _build_string(beam, mats, s, res.string_nodes_per_bead)
+    _build_indenter(beam, mats)
+    return beam
+
+
+def _build_string(beam: Beam, mats: dict, s: dict, per_bead: int) -> None:
+    geom, n, L = beam.geom, s["bead_count"], beam.geom.length
+    hb = geom.bore_offset
+    rs = s["string_radius"]
+    xs = [hb + L * j / per_bead for j in range(n * per_bead + 1)]   # base back bore end -> tip front bore end
+    beam_string = xs[-1] - xs[0]
+    free = s["string_length"] - beam_string
+    beam.string_lengths = {"in_beam_m": beam_string, "free_m": free}
+    area = string_area(2 * rs)
+    scale = beam.cfg["numerics"]["string_density_scale"]
+    beam.anchor_id = O.bodies.append(gridNode(V3(xs[0] - free, 0, 0), rs, material=mats["string"], fixed=True))
+    for x in xs:
+        beam.node_ids.append(O.bodies.append(gridNode(V3(x, 0, 0), rs, material=mats["string"], fixed=False)))
+    ids = [beam.anchor_id] + beam.node_ids
+    for a, b in zip(ids[:-1], ids[1:]):
+        beam.connection_ids.append(O.bodies.append(gridConnection(a, b, rs, material=mats["string"],
+                                                                  mask=GUIDE_E | GUIDE_O)))
+    # node masses: the string's own (tributary length), scaled to lift the time step;
+    # gravity acts on the real mass only (the excess is carried by a permanent force)
+    lengths = np.diff([xs[0] - free] + xs)
+    for j, nid in enumerate(beam.node_ids):
+        trib = 0.5 * (lengths[j] + (lengths[j + 1] if j + 1 < len(lengths) else 0.0))
+        real = s["string_density"] * area * trib
+        b = O.bodies[nid]
+        b.state.mass = real * scale
+        b.state.inertia = V3(1, 1, 1) * (real * scale * rs * rs * 0.4)
+        b.state.blockedDOFs = "XYZ"          # a string carries no moment
+        beam.node_real_mass.append(real)
+        O.forces.setPermF(nid, V3(0, 0, (real * scale - real) * GRAVITY))
+    # glue the string to the tip bead (Fig. S9: clamped and glued in the top bead)
+    tip_node = beam.node_ids[-1]
+    O.bodies[tip_node].state.mass = TINY_MASS
+    O.forces.setPermF(tip_node, V3(0, 0, 0))
+    O.bodies.addToClump([tip_node], beam.tip_id)
+    _set_clump_mass(beam.tip_id, beam.bead_mass, *beam.bead_inertia)
+
+
+def _build_indenter(beam: Beam, mats: dict) -> None:
+    cfg, geom = beam.cfg, beam.geom
+    n, L = cfg["bead"]["count"], geom.length
+    # Text S10: 7.5 mm behind the front edge of the tip bead's outer cylinder
+    beam.indenter_x = n * L - cfg["test"]["indenter_offset_mm"] * 1e-3
+    z = geom.outer_radius + INDENTER_RADIUS + 2e-3          # parked above the beam
+    ind = utils.sphere(V3(beam.indenter_x, 0, z), INDENTER_RADIUS, material=mats["indenter"], fixed=True)
+    ind.mask = INDENT
+    beam.indenter_id = O.bodies.append(ind)

@@ -1,0 +1,427 @@
+"""Loading protocols of the seed's tests, run as YADE simulations.
+
+    engines  ->  pretension (pull the string end to test.pretension_N, hold)
+             ->  settle under gravity (damped, until at rest)
+             ->  bending cycle (indenter down test.max_displacement_mm and back)
+
+The simulation is driven from Python in chunks of steps: between chunks the
+protocol sets the prescribed velocities, records a sample and runs the
+stability checks.  A check that fails raises SimulationError: the caller
+writes no curve.
+
+Energy books of the cycle (all in J, from the start of loading):
+    W_indenter = dU_bead_contacts + dU_string + dU_guides_indenter + dU_gravity
+                 + D_friction + D_damping + dK
+W_indenter is integrated from the recorded force; elastic energies are
+0.5 F^2 / k summed over the contacts; D_friction is YADE's plastDissip.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from yade_env import O, wrapper
+
+from ccpj.cli import SimulationError
+from beam_assembly import GRAVITY, Beam
+from ccpj.contact_layout import GUIDE_INSET
+
+from yade.minieigenHP import Vector3 as V3  # noqa: E402
+
+# stability limits (issue 3)
+MAX_PROBE_OVERLAP = 0.05e-3          # m
+MAX_TIP_SAG = 0.5e-3                 # m, after pretension under self-weight
+MAX_TENSION_MISMATCH = 0.02          # tip vs base, at rest
+MAX_BEAD_SPEED = 2.0                 # m/s: anything faster is a blow-up here
+
+
+def make_engines(cfg: dict) -> None:
+    """The explicit engine list (set before any string connection is created)."""
+    O.engines = [
+        wrapper.ForceResetter(),
+        wrapper.InsertionSortCollider([wrapper.Bo1_Sphere_Aabb(), wrapper.Bo1_Facet_Aabb(),
+                                       wrapper.Bo1_GridConnection_Aabb()], verletDist=0.1e-3),
+        wrapper.InteractionLoop(
+            [wrapper.Ig2_Facet_Sphere_ScGeom(), wrapper.Ig2_GridNode_GridNode_GridNodeGeom6D(),
+             wrapper.Ig2_Sphere_GridConnection_ScGridCoGeom()],
+            [wrapper.Ip2_FrictMat_FrictMat_FrictPhys(),
+             wrapper.Ip2_CohFrictMat_CohFrictMat_CohFrictPhys(setCohesionNow=True, setCohesionOnNewContacts=False)],
+            [wrapper.Law2_ScGeom_FrictPhys_CundallStrack(), wrapper.Law2_ScGeom6D_CohFrictPhys_CohesionMoment(),
+             wrapper.Law2_ScGridCoGeom_FrictPhys_CundallStrack()]),
+        wrapper.NewtonIntegrator(gravity=V3(0, 0, -GRAVITY if cfg["test"]["gravity"] else 0.0),
+                                 damping=cfg["numerics"]["damping"], label="newton"),
+    ]
+
+
+def newton():
+    return [e for e in O.engines if isinstance(e, wrapper.NewtonIntegrator)][0]
+
+
+def _rigid_spring_rows(points, normals, origin):
+    """Rows [n, (p - c) x n] mapping a rigid body's (v, w) to a spring's stretch rate."""
+    r = points - origin
+    return np.hstack([normals, np.cross(r, normals)])
+
+
+def critical_timestep(beam: Beam) -> dict:
+    """A safe explicit step from the stiffest mode each body can have.
+
+    Bead: the 6x6 stiffness of every spring of both its interfaces (normal kn,
+    two shear ks), taken as grounded, against its mass and inertia; the
+    coupled chain can at most double the eigenvalue (two bodies on one
+    spring), hence omega = sqrt(2 lambda_max).  String node: its two segments
+    and two guides, omega = sqrt(2 k / m).  dt_critical = 2 / omega."""
+    lay, geom = beam.layout, beam.geom
+    L = geom.length
+    pts, nrm, kn = [], [], []
+    for p in lay.probes:
+        # front interface: own male probes at p, next bead's rim probes at p + L;
+        # back interface: previous bead's male probes at p - L, own rim probes at p
+        shifts = (0.0, -L) if p.role != "female_rim_edge" else (L, 0.0)
+        phi = math.atan2(p.center[2], p.center[1])
+        a = geom.cone_angle
+        n = np.array([math.cos(a), math.sin(a) * math.cos(phi), math.sin(a) * math.sin(phi)])
+        for sh in shifts:
+            pts.append(p.center + np.array([sh, 0, 0]))
+            nrm.append(n)
+            kn.append(p.kn)
+    pts, nrm, kn = np.array(pts), np.array(nrm), np.array(kn)
+    c = np.array([beam.centroid_x, 0.0, 0.0])
+    t1 = np.cross(nrm, [1.0, 0.0, 0.0])
+    t1[np.linalg.norm(t1, axis=1) < 1e-9] = [0.0, 1.0, 0.0]
+    t1 /= np.linalg.norm(t1, axis=1)[:, None]
+    t2 = np.cross(nrm, t1)
+    K = np.zeros((6, 6))
+    for dirs, k in ((nrm, kn), (t1, kn * lay.ks_ratio), (t2, kn * lay.ks_ratio)):
+        rows = _rigid_spring_rows(pts, dirs, c)
+        K += (rows * k[:, None]).T @ rows
+    # indenter on the tip bead: a vertical spring on top, at the indenter's x
+    top = np.array([[beam.indenter_x - (len(beam.bead_ids) - 1) * L, 0.0, geom.outer_radius]])
+    K += lay.indenter_kn * (_rigid_spring_rows(top, np.array([[0.0, 0.0, 1.0]]), c).T @
+                            _rigid_spring_rows(top, np.array([[0.0, 0.0, 1.0]]), c))
+    i_ax, i_tr = beam.bead_inertia
+    minv = 1.0 / np.sqrt(np.array([beam.bead_mass] * 3 + [i_ax, i_tr, i_tr]))
+    lam = float(np.linalg.eigvalsh(minv[:, None] * K * minv[None, :]).max())
+    w_bead = math.sqrt(2 * lam)
+    w_node = 0.0
+    for (a, b), nid in zip(beam.segment_pairs(), beam.node_ids[:-1]):   # the tip node is in the tip clump
+        i = O.interactions[a, b]
+        m = O.bodies[nid].state.mass
+        w_node = max(w_node, math.sqrt(2 * (2 * i.phys.kn + 2 * lay.guide_kn) / m))
+    w = max(w_bead, w_node)
+    return {"dt_critical_s": 2.0 / w, "omega_bead": w_bead, "omega_node": w_node}
+
+
+# ---------------------------------------------------------------- state
+@dataclass
+class Sample:
+    time_s: float
+    phase: str
+    displacement_mm: float
+    force_N: float
+    string_tension_N: float
+    tip_tension_N: float
+    tip_deflection_mm: float
+    max_probe_overlap_mm: float
+    bead_contact_energy_J: float
+    string_energy_J: float
+    other_elastic_energy_J: float
+    gravity_energy_J: float
+    kinetic_energy_J: float
+    friction_dissipation_J: float
+    damping_dissipation_J: float
+    indenter_work_J: float = 0.0
+
+
+@dataclass
+class Monitor:
+    """Classifies bodies once, then measures the state in one pass over interactions."""
+    beam: Beam
+    probe: set = field(default_factory=set)
+    nodes: set = field(default_factory=set)
+
+    def __post_init__(self):
+        self.probe = set(self.beam.probe_ids)
+        self.ori0 = [O.bodies[c].state.ori for c in self.beam.bead_ids]
+        self.nodes = set(self.beam.node_ids) | {self.beam.anchor_id}
+        self.pairs = self.beam.segment_pairs()
+
+    def contacts(self) -> dict:
+        bead_e = string_e = other_e = 0.0
+        max_pen = 0.0
+        for i in O.interactions:
+            if not i.isReal:
+                continue
+            ph = i.phys
+            fn = ph.normalForce.norm()
+            if i.id1 in self.nodes and i.id2 in self.nodes:
+                string_e += 0.5 * fn * fn / ph.kn
+                continue
+            fs = ph.shearForce.norm()
+            e = 0.5 * fn * fn / ph.kn + (0.5 * fs * fs / ph.ks if ph.ks > 0 else 0.0)
+            if i.id1 in self.probe or i.id2 in self.probe:
+                bead_e += e
+                max_pen = max(max_pen, i.geom.penetrationDepth)
+            else:
+                other_e += e
+        return {"bead": bead_e, "string": string_e, "other": other_e, "max_pen": max_pen}
+
+    def gravity_energy(self) -> float:
+        b = self.beam
+        e = sum(b.bead_mass * GRAVITY * O.bodies[c].state.pos[2] for c in b.bead_ids[1:])
+        e += sum(m * GRAVITY * O.bodies[n].state.pos[2] for n, m in zip(b.node_ids[:-1], b.node_real_mass[:-1]))
+        return e
+
+    def kinetic_energy(self) -> float:
+        b = self.beam
+        e = 0.0
+        for c in b.bead_ids[1:]:
+            st = O.bodies[c].state
+            w = st.ori.conjugate() * st.angVel
+            e += 0.5 * st.mass * st.vel.squaredNorm() + 0.5 * sum(st.inertia[j] * w[j] ** 2 for j in range(3))
+        for n in b.node_ids[:-1]:
+            st = O.bodies[n].state
+            e += 0.5 * st.mass * st.vel.squaredNorm()
+        return e
+
+    def max_bead_speed(self) -> float:
+        return max(O.bodies[c].state.vel.norm() for c in self.beam.bead_ids[1:])
+
+    def string_out_of_bore(self) -> tuple[float, int]:
+        """Largest radial offset of the string axis from a bead's bore axis where the
+        bore guides sit (inside each end of the bore), in m, and which bead."""
+        b, worst, where = self.beam, 0.0, -1
+        per = (len(b.node_ids) - 1) // len(b.bead_ids)
+        planes = [b.geom.bore_offset + GUIDE_INSET, b.geom.length + b.geom.bore_offset - GUIDE_INSET]
+        for k, cid in enumerate(b.bead_ids):
+            st = O.bodies[cid].state
+            # rotation since assembly (the clump's own frame is its principal frame)
+            rot = st.ori * self.ori0[k].conjugate()
+            pts = [rot.conjugate() * (O.bodies[b.node_ids[j]].state.pos - st.pos) + V3(b.centroid_x, 0, 0)
+                   for j in range(k * per, (k + 1) * per + 1)]
+            xs = [p[0] for p in pts]
+            for xg in planes:
+                j = int(np.clip(np.searchsorted(xs, xg) - 1, 0, len(pts) - 2))
+                t = (xg - xs[j]) / (xs[j + 1] - xs[j]) if xs[j + 1] != xs[j] else 0.0
+                p = pts[j] + (pts[j + 1] - pts[j]) * float(np.clip(t, 0.0, 1.0))
+                off = math.hypot(p[1], p[2])
+                if off > worst:
+                    worst, where = off, k
+        return worst, where
+
+    def tension_base(self) -> float:
+        return self.beam.tension(self.pairs[0])
+
+    def tension_tip(self) -> float:
+        return self.beam.tension(self.pairs[-1])
+
+    def tip_z(self) -> float:
+        return O.bodies[self.beam.tip_id].state.pos[2]
+
+
+# ------------------------------------------------------------ protocol
+class BendingTest:
+    """Pretension, settle, and one indenter cycle of test.max_displacement_mm."""
+
+    def __init__(self, cfg: dict, beam: Beam, progress=None, vtk=None):
+        self.cfg, self.beam = cfg, beam
+        self.mon = Monitor(beam)
+        self.progress = progress or (lambda msg: None)
+        self.vtk = vtk
+        self.checks: dict = {}
+        self.samples: list[Sample] = []
+        ts = critical_timestep(beam)
+        O.dt = cfg["numerics"]["timestep_safety"] * ts["dt_critical_s"]
+        self.checks["timestep"] = {**ts, "dt_s": O.dt}
+        self.z_rest = self.mon.tip_z()
+        self.anchor_x0 = O.bodies[beam.anchor_id].state.pos[0]
+
+    # ------------------------------------------------------ helpers
+    def _run(self, steps: int) -> float:
+        """Run steps; returns the indenter force averaged over them (what a load cell
+        reads, and what makes W = sum F_mean * dd exact at constant speed)."""
+        # O.step() in a loop: O.run(n, True) costs ~40 ms of thread hand-over per call
+        n, f_sum, ind = max(1, int(steps)), 0.0, self.beam.indenter_id
+        for _ in range(n):
+            O.step()
+            f_sum += O.forces.f(ind)[2]
+        if not all(math.isfinite(x) for x in O.bodies[self.beam.tip_id].state.pos):
+            raise SimulationError("tip bead position is not finite (numerical blow-up)")
+        v = self.mon.max_bead_speed()
+        if v > MAX_BEAD_SPEED:
+            raise SimulationError(f"a bead moves at {v:.3g} m/s (> {MAX_BEAD_SPEED} m/s): energy blow-up; "
+                                  f"lower numerics.timestep_safety")
+        return f_sum / n
+
+    def _check_bore(self, when: str) -> float:
+        off, k = self.mon.string_out_of_bore()
+        limit = self.beam.geom.inner_radius
+        if off > limit:
+            raise SimulationError(f"{when}: the string left the bore of bead {k} (axis {off * 1e3:.3f} mm off, "
+                                  f"bore radius {limit * 1e3:.3f} mm)")
+        return off
+
+    # ------------------------------------------------------ pretension
+    def pretension(self) -> None:
+        """Pull the anchor (-x) until the base tension reaches the target, then hold."""
+        target = self.cfg["test"]["pretension_N"]
+        nw = newton()
+        nw.damping = 0.3                    # the pull is not part of the measured cycle
+        # As in the seed's FE, the beads start aligned and the string is pulled first;
+        # gravity comes on once the beam is jammed (a loose chain would just fall).
+        gravity = V3(nw.gravity)
+        nw.gravity = V3(0, 0, 0)
+        anchor = O.bodies[self.beam.anchor_id]
+        k_string = 1.0 / sum(1.0 / O.interactions[a, b].phys.kn for a, b in self.beam.segment_pairs())
+        v_max = 0.2                         # m/s of anchor pull
+        chunk = max(1, int(2e-4 / O.dt))
+        t0 = O.time
+        if target > 0:
+            while True:
+                T = self.mon.tension_base()
+                err = target - T
+                if abs(err) < 0.002 * target:
+                    break
+                # proportional approach: the last 20 % of the force slows the pull
+                anchor.state.vel = V3(-v_max * float(np.clip(err / (0.2 * target), -1, 1)), 0, 0)
+                self._run(chunk)
+                if O.time - t0 > 5 * target / k_string / v_max + 0.5:
+                    raise SimulationError(f"pretension: reached {T:.2f} N of {target:.2f} N in {O.time - t0:.2f} s")
+        anchor.state.vel = V3(0, 0, 0)
+        nw.gravity = gravity
+        self.checks["pretension"] = {"anchor_pull_mm": (self.anchor_x0 - anchor.state.pos[0]) * 1e3,
+                                     "tension_N": self.mon.tension_base(), "time_s": O.time - t0}
+        self.settle()
+
+    def settle(self, max_time: float = 0.3) -> None:
+        """Damped rest under gravity and the held string; then the stability checks."""
+        chunk = max(1, int(2e-3 / O.dt))
+        t0 = O.time
+        while True:
+            self._run(chunk)
+            ke = self.mon.kinetic_energy()
+            if ke < 1e-9 and O.time - t0 > 0.02:
+                break
+            if O.time - t0 > max_time:
+                break
+        newton().damping = self.cfg["numerics"]["damping"]
+        c = self.mon.contacts()
+        sag = self.z_rest - self.mon.tip_z()
+        tb, tt = self.mon.tension_base(), self.mon.tension_tip()
+        mismatch = abs(tt - tb) / max(tb, 1e-9) if tb > 0 else 0.0
+        self.checks["at_rest"] = {
+            "tip_sag_mm": sag * 1e3, "tip_sag_limit_mm": MAX_TIP_SAG * 1e3,
+            "tension_base_N": tb, "tension_tip_N": tt, "tension_mismatch": mismatch,
+            "tension_mismatch_limit": MAX_TENSION_MISMATCH,
+            "max_probe_overlap_mm": c["max_pen"] * 1e3, "kinetic_energy_J": self.mon.kinetic_energy(),
+            "settle_time_s": O.time - t0, "string_offset_mm": self._check_bore("after pretension") * 1e3,
+        }
+        if c["max_pen"] > MAX_PROBE_OVERLAP:
+            raise SimulationError(f"after pretension a probe overlaps a facet by {c['max_pen'] * 1e3:.4f} mm "
+                                  f"(> {MAX_PROBE_OVERLAP * 1e3} mm): beads sink into each other")
+        if sag > MAX_TIP_SAG:
+            raise SimulationError(f"after pretension the tip sags {sag * 1e3:.3f} mm under self-weight "
+                                  f"(> {MAX_TIP_SAG * 1e3} mm): the beam does not hold its shape")
+        if self.cfg["test"]["pretension_N"] > 0 and mismatch > MAX_TENSION_MISMATCH:
+            raise SimulationError(f"at rest the tip tension {tt:.2f} N differs from the base {tb:.2f} N by "
+                                  f"{mismatch * 100:.1f} % (> {MAX_TENSION_MISMATCH * 100:.0f} %)")
+
+    # ------------------------------------------------------ the cycle
+    def _sample(self, phase: str, d: float, base: dict, force: float) -> Sample:
+        c = self.mon.contacts()
+        if c["max_pen"] > MAX_PROBE_OVERLAP:
+            raise SimulationError(f"{phase} at {d * 1e3:.2f} mm: a probe overlaps a facet by "
+                                  f"{c['max_pen'] * 1e3:.4f} mm (> {MAX_PROBE_OVERLAP * 1e3} mm)")
+        self._check_bore(f"{phase} at {d * 1e3:.2f} mm")
+        en = O.energy
+        s = Sample(
+            time_s=O.time - base["t"], phase=phase, displacement_mm=d * 1e3,
+            force_N=force,
+            string_tension_N=self.mon.tension_base(), tip_tension_N=self.mon.tension_tip(),
+            tip_deflection_mm=(base["tip_z"] - self.mon.tip_z()) * 1e3,
+            max_probe_overlap_mm=c["max_pen"] * 1e3,
+            bead_contact_energy_J=c["bead"], string_energy_J=c["string"], other_elastic_energy_J=c["other"],
+            gravity_energy_J=self.mon.gravity_energy(), kinetic_energy_J=self.mon.kinetic_energy(),
+            friction_dissipation_J=float(en["plastDissip"]) if "plastDissip" in en.keys() else 0.0,
+            damping_dissipation_J=float(en["nonviscDamp"]) if "nonviscDamp" in en.keys() else 0.0,
+        )
+        if self.samples:
+            p = self.samples[-1]
+            s.indenter_work_J = p.indenter_work_J + 0.5 * (s.force_N + p.force_N) * (s.displacement_mm - p.displacement_mm) * 1e-3
+        self.samples.append(s)
+        return s
+
+    def cycle(self) -> list[Sample]:
+        cfg = self.cfg
+        d_max = cfg["test"]["max_displacement_mm"] * 1e-3
+        v = cfg["test"]["indenter_speed_mm_s"] * 1e-3
+        ds = cfg["output"]["sample_every_mm"] * 1e-3
+        ind = O.bodies[self.beam.indenter_id]
+        # bring the indenter onto the tip bead's top surface (no load yet)
+        tip = O.bodies[self.beam.tip_id].state
+        z_top = tip.pos[2] + self.beam.geom.outer_radius
+        ind.state.pos = V3(self.beam.indenter_x, 0, z_top + ind.shape.radius)
+        O.energy.clear()
+        O.trackEnergy = True
+        base = {"t": O.time, "tip_z": self.mon.tip_z()}
+        # baseline of the elastic and potential energies: the cycle starts from here
+        c0 = self.mon.contacts()
+        self.base_energy = {"bead": c0["bead"], "string": c0["string"], "other": c0["other"],
+                            "gravity": self.mon.gravity_energy(), "kinetic": self.mon.kinetic_energy()}
+        z0 = ind.state.pos[2]
+        self._sample("loading", 0.0, base, 0.0)
+        # velocity profile: quarter-cosine ramps over the first/last RAMP of each stroke
+        ramp = min(0.5e-3, 0.1 * d_max)
+        steps_per_sample = max(1, int(round(ds / v / O.dt)))
+        wall0, last_report = time.time(), 0.0
+        vtk_next = 0.0
+        for phase, sign in (("loading", 1.0), ("unloading", -1.0)):
+            while True:
+                d = z0 - ind.state.pos[2]
+                togo = d_max - d if sign > 0 else d
+                if togo <= 1e-9:
+                    break
+                done = d if sign > 0 else d_max - d
+                edge = min(done, togo)
+                speed = v * max(0.05, math.sin(0.5 * math.pi * edge / ramp)) if edge < ramp else v
+                n = steps_per_sample
+                if speed * n * O.dt > togo:
+                    n = max(1, int(math.ceil(togo / (speed * O.dt))))
+                    speed = togo / (n * O.dt)
+                ind.state.vel = V3(0, 0, -sign * speed)
+                f_mean = self._run(n)
+                ind.state.vel = V3(0, 0, 0)
+                d = z0 - ind.state.pos[2]
+                self._sample(phase, d, base, f_mean)
+                if self.vtk is not None and (sign > 0 and d >= vtk_next or sign < 0 and d <= d_max - vtk_next):
+                    self.vtk(phase, d)
+                    vtk_next += cfg["output"]["vtk_every_mm"] * 1e-3
+                if time.time() - last_report > 10:
+                    last_report = time.time()
+                    self.progress(f"{phase} {d * 1e3:6.2f}/{d_max * 1e3:.1f} mm  F={self.samples[-1].force_N:7.3f} N  "
+                                  f"T={self.samples[-1].string_tension_N:6.2f} N  wall {time.time() - wall0:5.0f} s")
+            vtk_next = 0.0
+        return self.samples
+
+    # ------------------------------------------------------ energy books
+    def energy_books(self) -> dict:
+        s, b = self.samples, self.base_energy
+        last = s[-1]
+        d_el = (last.bead_contact_energy_J - b["bead"]) + (last.string_energy_J - b["string"]) + (last.other_elastic_energy_J - b["other"])
+        d_g = last.gravity_energy_J - b["gravity"]
+        d_k = last.kinetic_energy_J - b["kinetic"]
+        w = last.indenter_work_J
+        residual = w - (d_el + d_g + d_k + last.friction_dissipation_J + last.damping_dissipation_J)
+        w_load = max(x.indenter_work_J for x in s)
+        peak_k = max(x.kinetic_energy_J for x in s if x.phase == "loading")
+        return {
+            "indenter_work_J": w, "indenter_work_loading_J": w_load,
+            "delta_elastic_J": d_el, "delta_gravity_J": d_g, "delta_kinetic_J": d_k,
+            "friction_dissipation_J": last.friction_dissipation_J, "damping_dissipation_J": last.damping_dissipation_J,
+            "residual_J": residual, "residual_fraction_of_loading_work": residual / w_load if w_load > 0 else float("nan"),
+            "peak_kinetic_fraction_of_loading_work": peak_k / w_load if w_load > 0 else float("nan"),
+            "damping_fraction_of_loop": (last.damping_dissipation_J / w) if w > 0 else float("nan"),
+        }

@@ -1,0 +1,151 @@
+"""Run one CCPJ beam test in YADE and write its curve.
+
+    yade -n -x yade_scripts/run_test.py --test bending [--config FILE] [--set key=value ...] --out DIR
+    /usr/bin/python3.11 yade_scripts/run_test.py ...        (same, without the launcher)
+
+Writes DIR/curve.csv (a row per sample: time_s, displacement_mm, force_N,
+string_tension_N, phase, and the energy terms), DIR/run.json (resolved
+configuration, versions, wall time, steps, time step, stability checks and
+energy books), DIR/config.toml and, with output.vtk = true, DIR/vtk/*.vtu.
+A run that goes unstable writes run.json with status "failed" and no curve.
+
+Under yade-batch the parameters come from the table: columns named like the
+configuration keys with '.' written '__' (bead__cone_angle_deg), plus `out`.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import yade_env  # noqa: E402  (sets up sys.path and imports yade)
+from yade_env import O, ROOT, yade_version  # noqa: E402
+
+import pandas as pd  # noqa: E402
+
+from ccpj import config as C  # noqa: E402
+from ccpj.cli import SimulationError, run_main  # noqa: E402
+from ccpj.io import write_csv, write_json, write_text  # noqa: E402
+
+IMPLEMENTED_TESTS = ("bending",)
+
+
+def git_commit() -> str:
+    try:
+        return subprocess.run(["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True, text=True,
+                              timeout=5).stdout.strip() or "unknown"
+    except Exception:
+        return "unknown"
+
+
+def batch_overrides() -> tuple[list[str], str | None]:
+    """Parameters from a yade-batch table (YADE_BATCH is set by yade-batch)."""
+    if not os.environ.get("PARAM_TABLE") and not os.environ.get("YADE_BATCH"):
+        return [], None
+    from yade import utils as yutils
+    from yade.params import table
+    yutils.readParamsFromTable(noTableOk=True, out="runs/batch")
+    over, out = [], None
+    for k, v in table.__dict__.items():
+        if k.startswith("_"):
+            continue
+        if k == "out":
+            out = str(v)
+        elif "__" in k:
+            over.append(f"{k.replace('__', '.')}={v}")
+    return over, out
+
+
+def simulate(cfg: dict, out: Path, progress=print) -> dict:
+    """Build, pretension, cycle; returns the run record (raises SimulationError)."""
+    from protocol import BendingTest, make_engines
+    from beam_assembly import build_beam
+    O.reset()
+    make_engines(cfg)
+    t_wall = time.time()
+    beam = build_beam(cfg)
+    vtk = None
+    if cfg["output"]["vtk"]:
+        from yade import export
+        (out / "vtk").mkdir(parents=True, exist_ok=True)
+        exporter = export.VTKExporter(str(out / "vtk" / "beam"))
+
+        def vtk(phase, d):
+            exporter.exportSpheres(what={"mask": "b.mask"})
+            exporter.exportFacets()
+    test = BendingTest(cfg, beam, progress=progress, vtk=vtk)
+    record = {"status": "running", "bodies": len(O.bodies), "beads": len(beam.bead_ids),
+              "string_nodes": len(beam.node_ids), "checks": test.checks}
+    try:
+        progress(f"pretension to {cfg['test']['pretension_N']} N (dt = {O.dt:.3g} s, {len(O.bodies)} bodies)")
+        test.pretension()
+        progress(f"at rest: sag {test.checks['at_rest']['tip_sag_mm']:.4f} mm, tension "
+                 f"{test.checks['at_rest']['tension_base_N']:.2f} N; bending cycle")
+        iter0, wall0 = O.iter, time.time()
+        samples = test.cycle()
+        record["cycle_steps"] = O.iter - iter0
+        record["cycle_wall_s"] = time.time() - wall0
+        record["energy_books"] = test.energy_books()
+        record["status"] = "ok"
+    except SimulationError as exc:
+        record["status"] = "failed"
+        record["failure"] = str(exc)
+        samples = None
+    record.update({"steps": O.iter, "wall_time_s": time.time() - t_wall, "dt_s": O.dt,
+                   "interactions": len([i for i in O.interactions if i.isReal])})
+    return record, samples
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description="Run one CCPJ beam test in YADE (headless).")
+    ap.add_argument("--test", choices=C.TEST_TYPES, help="test type (overrides test.type)")
+    ap.add_argument("--config", type=Path, help="TOML configuration file")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override one key")
+    ap.add_argument("--out", type=Path, help="output folder")
+    ap.add_argument("--vtk", action="store_true", help="write VTK files for ParaView (output.vtk = true)")
+    args = ap.parse_args(argv)
+    over, batch_out = batch_overrides()
+    over += args.set
+    if args.test:
+        over.append(f"test.type={args.test}")
+    if args.vtk:
+        over.append("output.vtk=true")
+    cfg = C.load(args.config, over)
+    if cfg["test"]["type"] not in IMPLEMENTED_TESTS:
+        raise C.ConfigError(f"test.type = {cfg['test']['type']!r}: only {', '.join(IMPLEMENTED_TESTS)} "
+                            f"is implemented in the YADE model so far")
+    out = args.out or (Path(batch_out) if batch_out else None)
+    if out is None:
+        raise C.ConfigError("--out: an output folder is required")
+    out.mkdir(parents=True, exist_ok=True)
+    for stale in ("curve.csv", "run.json"):
+        (out / stale).unlink(missing_ok=True)
+    write_text(out / "config.toml", C.to_toml(cfg))
+
+    def progress(msg):
+        print(f"[{out.name}] {msg}", flush=True)
+
+    record, samples = simulate(cfg, out, progress)
+    record.update({"config": cfg, "config_hash": C.config_hash(cfg), "yade_version": yade_version(),
+                   "git_commit": git_commit(), "python": sys.version.split()[0],
+                   "loss_factor_convention": "W_D/(pi*W_S)"})
+    if samples is not None:
+        write_csv(out / "curve.csv", pd.DataFrame([s.__dict__ for s in samples]))
+    write_json(out / "run.json", record)
+    if record["status"] != "ok":
+        raise SimulationError(record["failure"])
+    eb = record["energy_books"]
+    progress(f"done: {record['cycle_steps']} steps in {record['cycle_wall_s']:.1f} s; peak force "
+             f"{max(s.force_N for s in samples):.3f} N; energy residual {eb['residual_fraction_of_loading_work'] * 100:.2f} %")
+    return 0
+
+
+if __name__ == "__main__":
+    rc = run_main(main)
+    sys.stdout.flush()
+    os._exit(rc)      # YADE's atexit handlers can hang or abort a headless run
