@@ -1,0 +1,136 @@
+"""Metrics of a force-displacement curve (definitions: ../shared/notes/definitions.md).
+
+Apparent bending modulus (cantilever formula):
+    E_app = k a^3 / (3 I)
+k: least-squares slope of the loading branch over its first ``window`` of the
+maximum travel (default 10 %, like the tangent modulus of ASTM D790); a: lever
+arm from the front edge of the fixed bead's outer cylinder to the indenter
+(default 10 x 15 - 7.5 = 142.5 mm, Text S10); I = pi (Do^4 - Di^4) / 64.
+
+Loss factor (Fig. S19):
+    W_D = closed-loop area = int_loading F dd - int_unloading F dd
+    W_S = W_D / 2 + area between the unloading curve and the displacement axis
+    eta = W_D / (pi W_S)          (convention "W_D/(pi*W_S)", bounded by 2/pi)
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ccpj.config import ConfigError
+
+LOSS_FACTOR_CONVENTION = "W_D/(pi*W_S)"
+MIN_POINTS = 5
+
+
+@dataclass
+class Curve:
+    displacement: np.ndarray   # m, indenter travel (>= 0 into the beam)
+    force: np.ndarray          # N
+    loading: np.ndarray        # bool mask of the loading branch
+
+    @classmethod
+    def from_arrays(cls, displacement, force, phase=None, what="curve") -> "Curve":
+        d = np.asarray(displacement, dtype=float)
+        f = np.asarray(force, dtype=float)
+        if d.shape != f.shape or d.ndim != 1:
+            raise ConfigError(f"{what}: displacement and force must be columns of equal length")
+        if len(d) < MIN_POINTS:
+            raise ConfigError(f"{what}: {len(d)} points; at least {MIN_POINTS} are needed")
+        for name, arr in (("displacement", d), ("force", f)):
+            bad = ~np.isfinite(arr)
+            if bad.any():
+                raise ConfigError(f"{what}: column {name} has {int(bad.sum())} NaN or infinite values "
+                                  f"(first at row {int(np.argmax(bad))})")
+        if d.max() - d.min() <= 0:
+            raise ConfigError(f"{what}: the loading branch does not advance (displacement constant at {d[0]:.6g})")
+        if phase is not None:
+            phase = np.asarray(phase).astype(str)
+            loading = phase == "loading"
+            unknown = set(np.unique(phase)) - {"loading", "unloading", "pretension"}
+            if unknown:
+                raise ConfigError(f"{what}: column phase has {sorted(unknown)}; allowed: loading, unloading, pretension")
+            keep = phase != "pretension"
+            d, f, loading = d[keep], f[keep], loading[keep]
+        else:
+            # a bare measured curve: loading up to the largest travel, unloading after
+            i_max = int(np.argmax(d))
+            loading = np.arange(len(d)) <= i_max
+        if loading.sum() < MIN_POINTS:
+            raise ConfigError(f"{what}: the loading branch has {int(loading.sum())} points; at least {MIN_POINTS} are needed")
+        dl = d[loading]
+        if dl.max() - dl.min() <= 0 or dl[-1] <= dl[0]:
+            raise ConfigError(f"{what}: the loading branch does not advance (displacement from {dl[0]:.6g} to {dl[-1]:.6g})")
+        return cls(d, f, loading)
+
+    @property
+    def max_displacement(self) -> float:
+        return float(self.displacement.max())
+
+    def branch(self, loading: bool):
+        m = self.loading if loading else ~self.loading
+        d, f = self.displacement[m], self.force[m]
+        if not loading and m.any():
+            # the unloading branch starts where loading ended
+            i = np.where(self.loading)[0][-1]
+            d = np.concatenate([[self.displacement[i]], d])
+            f = np.concatenate([[self.force[i]], f])
+        return d, f
+
+
+def initial_slope(curve: Curve, window: float = 0.1) -> float:
+    """Least-squares slope (N/m) of the loading branch for travel <= window * max travel."""
+    if not 0 < window <= 1:
+        raise ConfigError(f"slope window = {window}: must be in (0, 1]")
+    d, f = curve.branch(True)
+    sel = d <= d[0] + window * (curve.max_displacement - d[0])
+    if sel.sum() < 3:
+        raise ConfigError(f"slope window = {window}: only {int(sel.sum())} loading points fall in the first "
+                          f"{window * 100:.0f} % of the travel; at least 3 are needed (widen it or sample finer)")
+    k, _ = np.polyfit(d[sel], f[sel], 1)
+    return float(k)
+
+
+def apparent_bending_modulus(slope_N_per_m: float, lever_arm_m: float, second_moment_m4: float) -> float:
+    """E_app = k a^3 / (3 I), Pa."""
+    return slope_N_per_m * lever_arm_m ** 3 / (3.0 * second_moment_m4)
+
+
+def _trapz(y, x) -> float:
+    return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(x)))
+
+
+def loop_energies(curve: Curve) -> dict:
+    """W_D, W_S (J) and the loss factor of a loading-unloading loop."""
+    dl, fl = curve.branch(True)
+    du, fu = curve.branch(False)
+    if len(du) < 2:
+        raise ConfigError("curve: no unloading branch; the loss factor needs a loading-unloading loop")
+    w_load = _trapz(fl, dl)
+    w_unload = -_trapz(fu, du)          # du decreases: returned energy, positive
+    w_d = w_load - w_unload
+    w_s = 0.5 * w_d + w_unload
+    eta = w_d / (math.pi * w_s) if w_s > 0 else float("nan")
+    return {"W_D_J": w_d, "W_S_J": w_s, "loss_factor": eta, "loading_work_J": w_load,
+            "unloading_work_J": w_unload, "loss_factor_convention": LOSS_FACTOR_CONVENTION}
+
+
+def residual_displacement(curve: Curve) -> float:
+    """Indenter travel left when the force first returns to zero on unloading (m); 0 if it never does."""
+    du, fu = curve.branch(False)
+    below = np.where(fu <= 0)[0]
+    if len(below) == 0 or below[0] == 0:
+        return 0.0 if len(below) == 0 else float(du[0])
+    j = below[0]
+    # linear interpolation of the zero crossing between j-1 and j
+    f0, f1 = fu[j - 1], fu[j]
+    t = f0 / (f0 - f1) if f0 != f1 else 0.0
+    return float(du[j - 1] + t * (du[j] - du[j - 1]))
+
+
+def linear_stiffness(curve: Curve) -> float:
+    """Least-squares slope (N/m) of the whole loading branch (tensile, compressive tests)."""
+    d, f = curve.branch(True)
+    return float(np.polyfit(d, f, 1)[0])

@@ -1,0 +1,219 @@
+"""Figures, tables and the HTML report of a study.
+
+    python3 postprocess/report.py --runs runs --out reports
+
+Reads every run folder below --runs (run.json, curve.csv, metrics.json) and
+writes, each PNG with the CSV behind it:
+    loops.png            force vs indenter travel, all bending runs (Fig. S23b)
+    tension.png          string tension vs indenter travel (Fig. S3)
+    energy_<run>.png     energy terms vs indenter travel (Fig. S28)
+    table_s2.csv         experiment, seed FE and this model (Table S2)
+    summary.csv          one row per run
+    index.html           all of it, with the resolved configurations and versions
+"""
+from __future__ import annotations
+
+import argparse
+import html
+import json
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import matplotlib  # noqa: E402
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from ccpj import config as C  # noqa: E402
+from ccpj.io import atomic_path, write_csv, write_text  # noqa: E402
+
+# Table S2 (40 deg beads, 50 N): experiment and the seed's ABAQUS model by bead-bead friction
+TABLE_S2 = {
+    "apparent_bending_modulus_MPa": {"experiment": 229.9, "fe": {0.10: 216.6, 0.15: 242.6, 0.20: 263.0}},
+    "loss_factor": {"experiment": 0.54, "fe": {0.10: 0.34, 0.15: 0.47, 0.20: 0.59}},
+}
+ENERGY_COLUMNS = {
+    "indenter_work_J": "indenter work",
+    "friction_dissipation_J": "friction dissipation",
+    "bead_contact_energy_J": "elastic, bead contacts",
+    "string_energy_J": "elastic, string",
+    "gravity_energy_J": "potential (gravity)",
+    "kinetic_energy_J": "kinetic",
+    "damping_dissipation_J": "numerical damping",
+}
+
+
+def load_runs(root: Path) -> list[dict]:
+    runs = []
+    for rj in sorted(root.glob("**/run.json")):
+        d = rj.parent
+        rec = json.loads(rj.read_text())
+        m = json.loads((d / "metrics.json").read_text()) if (d / "metrics.json").is_file() else {}
+        curve = pd.read_csv(d / "curve.csv") if (d / "curve.csv").is_file() and rec.get("status") == "ok" else None
+        runs.append({"name": str(d.relative_to(root)), "dir": d, "record": rec, "metrics": m, "curve": curve})
+    return runs
+
+
+def _label(run) -> str:
+    c = run["record"].get("config", {})
+    b, t = c.get("bead", {}), c.get("test", {})
+    return f"{run['name']}: {b.get('cone_angle_deg', '?'):g} deg, {t.get('pretension_N', '?'):g} N"
+
+
+def _save(fig, path: Path) -> None:
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=130, bbox_inches="tight", format="png")
+    plt.close(fig)
+
+
+def figure_loops(runs, out: Path) -> str | None:
+    ok = [r for r in runs if r["curve"] is not None]
+    if not ok:
+        return None
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    rows = []
+    for r in ok:
+        c = r["curve"]
+        ax.plot(c["displacement_mm"], c["force_N"], lw=1.4, label=_label(r))
+        rows.append(c.assign(run=r["name"])[["run", "phase", "displacement_mm", "force_N"]])
+    ax.set_xlabel("indenter travel (mm)")
+    ax.set_ylabel("indenter force (N)")
+    ax.set_title("Bending loops (cf. Fig. S23b)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    _save(fig, out / "loops.png")
+    write_csv(out / "loops.csv", pd.concat(rows))
+    return "loops.png"
+
+
+def figure_tension(runs, out: Path) -> str | None:
+    ok = [r for r in runs if r["curve"] is not None]
+    if not ok:
+        return None
+    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    rows = []
+    for r in ok:
+        c = r["curve"]
+        ax.plot(c["displacement_mm"], c["string_tension_N"], lw=1.4, label=_label(r))
+        rows.append(c.assign(run=r["name"])[["run", "phase", "displacement_mm", "string_tension_N"]])
+    ax.set_xlabel("indenter travel (mm)")
+    ax.set_ylabel("string tension at the base (N)")
+    ax.set_title("String tension during bending (cf. Fig. S3)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    _save(fig, out / "tension.png")
+    write_csv(out / "tension.csv", pd.concat(rows))
+    return "tension.png"
+
+
+def figure_energy(run, out: Path) -> str | None:
+    c = run["curve"]
+    if c is None:
+        return None
+    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    base = c.iloc[0]
+    t = range(len(c))
+    cols = []
+    for col, label in ENERGY_COLUMNS.items():
+        if col in c.columns:
+            y = c[col] - (base[col] if col not in ("indenter_work_J", "friction_dissipation_J", "damping_dissipation_J") else 0)
+            ax.plot(t, y * 1e3, lw=1.3, label=label)
+            cols.append(col)
+    ax.set_xlabel("sample (loading, then unloading)")
+    ax.set_ylabel("energy since the start of loading (mJ)")
+    ax.set_title(f"Energy budget, {_label(run)} (cf. Fig. S28)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    name = f"energy_{run['name'].replace('/', '_')}.png"
+    _save(fig, out / name)
+    write_csv(out / name.replace(".png", ".csv"), c[["phase", "displacement_mm"] + cols])
+    return name
+
+
+def table_s2(runs) -> pd.DataFrame:
+    rows = []
+    for r in runs:
+        cfg, m = r["record"].get("config"), r["metrics"]
+        if not cfg or not m or cfg["bead"]["cone_angle_deg"] != 40 or cfg["test"]["pretension_N"] != 50:
+            continue
+        mu = cfg["friction"]["bead_bead"]
+        for key, ref in TABLE_S2.items():
+            if key not in m:
+                continue
+            fe = ref["fe"].get(round(mu, 2))
+            rows.append({"run": r["name"], "quantity": key, "bead_bead_friction": mu,
+                         "experiment": ref["experiment"], "seed_FE": fe, "this_model": m[key],
+                         "discrepancy_vs_experiment_pct": 100 * (m[key] - ref["experiment"]) / ref["experiment"],
+                         "discrepancy_vs_seed_FE_pct": 100 * (m[key] - fe) / fe if fe else float("nan")})
+    return pd.DataFrame(rows)
+
+
+def summary(runs) -> pd.DataFrame:
+    rows = []
+    for r in runs:
+        rec, m = r["record"], r["metrics"]
+        cfg = rec.get("config", {})
+        row = {"run": r["name"], "status": rec.get("status"), "failure": rec.get("failure", ""),
+               "cone_angle_deg": cfg.get("bead", {}).get("cone_angle_deg"),
+               "pretension_N": cfg.get("test", {}).get("pretension_N"),
+               "resolution": cfg.get("numerics", {}).get("resolution"),
+               "wall_time_s": rec.get("wall_time_s"), "steps": rec.get("steps")}
+        for k in ("apparent_bending_modulus_MPa", "loss_factor", "W_D_J", "W_S_J", "peak_force_N",
+                  "residual_displacement_mm", "friction_dissipation_J", "tension_change_N"):
+            row[k] = m.get(k)
+        eb = rec.get("energy_books", {})
+        row["energy_residual_fraction"] = eb.get("residual_fraction_of_loading_work")
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def _table_html(df: pd.DataFrame) -> str:
+    return df.to_html(index=False, float_format=lambda x: f"{x:.4g}", na_rep="-", border=0, classes="t")
+
+
+def write_report(runs, out: Path) -> Path:
+    out.mkdir(parents=True, exist_ok=True)
+    figs = [f for f in (figure_loops(runs, out), figure_tension(runs, out)) if f]
+    figs += [f for f in (figure_energy(r, out) for r in runs) if f]
+    s2, summ = table_s2(runs), summary(runs)
+    write_csv(out / "summary.csv", summ)
+    write_csv(out / "table_s2.csv", s2)
+    parts = ["<!doctype html><meta charset='utf-8'><title>CCPJ-DEM report</title>",
+             "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}"
+             "table.t{border-collapse:collapse;font-size:13px}table.t td,table.t th{padding:3px 8px;border-bottom:1px solid #ddd}"
+             ".fail{color:#b00}img{max-width:100%;border:1px solid #eee;margin:6px 0}pre{background:#f6f6f6;padding:8px;font-size:12px;overflow:auto}</style>",
+             "<h1>CCPJ-DEM study report</h1>"]
+    failed = summ[summ["status"] != "ok"] if len(summ) else summ
+    if len(failed):
+        parts.append("<h2 class='fail'>Failed runs</h2><ul>" + "".join(
+            f"<li class='fail'><b>{html.escape(str(r.run))}</b>: {html.escape(str(r.failure))}</li>" for r in failed.itertuples()) + "</ul>")
+    parts.append("<h2>Runs</h2>" + _table_html(summ))
+    if len(s2):
+        parts.append("<h2>Table S2: experiment, seed FE, this model</h2>" + _table_html(s2))
+    for f in figs:
+        parts.append(f"<h2>{html.escape(f)}</h2><img src='{f}'>")
+    parts.append("<h2>Resolved configurations and versions</h2>")
+    for r in runs:
+        rec = r["record"]
+        parts.append(f"<h3>{html.escape(r['name'])}</h3><p>YADE {html.escape(str(rec.get('yade_version')))}, "
+                     f"commit {html.escape(str(rec.get('git_commit', ''))[:12])}, config hash {rec.get('config_hash')}</p>"
+                     f"<pre>{html.escape(C.to_toml(rec['config']) if 'config' in rec else '')}</pre>")
+    target = out / "index.html"
+    write_text(target, "\n".join(parts))
+    return target
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--runs", type=Path, default=Path("runs"))
+    ap.add_argument("--out", type=Path, default=Path("reports"))
+    args = ap.parse_args(argv)
+    runs = load_runs(args.runs)
+    print(f"report: {write_report(runs, args.out)} ({len(runs)} runs)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,72 @@
+"""The YADE beam at reduced (fast) resolution: assembly, pretension at rest,
+sanity of the energy terms, refusals and unstable runs.  Each YADE scene runs
+in its own process (run_test.py), as users run it."""
+import json
+import math
+
+import pandas as pd
+import pytest
+
+FAST = ["--set", "numerics.resolution=fast"]
+
+
+def run(cli, tmp_path, *sets, name="run"):
+    out = tmp_path / name
+    args = ["yade_scripts/run_test.py", "--test", "bending", "--out", out, *FAST]
+    for s in sets:
+        args += ["--set", s]
+    return cli(*args), out
+
+
+def test_bad_input_is_refused_before_anything_is_written(cli, tmp_path):
+    res, out = run(cli, tmp_path, "test.pretension_N=-5")
+    assert res.returncode == 2
+    lines = [ln for ln in res.stderr.splitlines() if ln.strip() and not ln.startswith("Using python")]
+    assert len(lines) == 1 and "test.pretension_N" in lines[0]
+    assert not (out / "curve.csv").exists() and not (out / "run.json").exists()
+
+
+def test_unimplemented_test_type_is_refused(cli, tmp_path):
+    res, out = run(cli, tmp_path, "test.type=tensile")
+    assert res.returncode == 2 and "test.type" in res.stderr
+
+
+def test_sinking_beads_stop_the_run_without_a_curve(cli, tmp_path):
+    # a bead 500 times softer than resin lets the probes sink under the pretension
+    res, out = run(cli, tmp_path, "bead.youngs_modulus_GPa=0.001", "test.max_displacement_mm=1")
+    assert res.returncode == 3
+    rec = json.loads((out / "run.json").read_text())
+    assert rec["status"] == "failed" and "overlaps a facet" in rec["failure"]
+    assert not (out / "curve.csv").exists()
+
+
+@pytest.fixture(scope="module")
+def short_cycle_90(tmp_path_factory):
+    """A 90 deg beam, 50 N, 2 mm down and back, every friction 0."""
+    from conftest import run_cli
+    tmp = tmp_path_factory.mktemp("b90")
+    res, out = run(run_cli, tmp, "bead.cone_angle_deg=90", "test.max_displacement_mm=2",
+                   "friction.bead_bead=0", "friction.string_bead=0", "friction.indenter_bead=0")
+    return res, out
+
+
+def test_at_rest_the_beam_holds_and_tensions_agree(short_cycle_90):
+    res, out = short_cycle_90
+    assert res.returncode == 0, res.stderr[-2000:]
+    rec = json.loads((out / "run.json").read_text())
+    rest = rec["checks"]["at_rest"]
+    assert rest["tip_sag_mm"] < 0.5
+    assert abs(rest["tension_tip_N"] - rest["tension_base_N"]) < 0.02 * rest["tension_base_N"]
+    assert rest["tension_base_N"] == pytest.approx(50, rel=0.01)
+    assert rest["max_probe_overlap_mm"] < 0.05
+
+
+def test_without_friction_nothing_is_dissipated_by_friction(short_cycle_90):
+    res, out = short_cycle_90
+    assert res.returncode == 0
+    c = pd.read_csv(out / "curve.csv")
+    assert set(c["phase"]) == {"loading", "unloading"}
+    assert {"time_s", "displacement_mm", "force_N", "string_tension_N", "phase"} <= set(c.columns)
+    assert c["friction_dissipation_J"].abs().max() == 0.0
+    assert c["force_N"].max() > 0.1                     # the indenter did load the beam
+    assert c["displacement_mm"].max() == pytest.approx(2.0, abs=0.01)

@@ -1,0 +1,107 @@
+"""Metrics on analytic loops whose answers are known exactly, and on noisy copies."""
+import json
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from ccpj import config as C
+from ccpj import metrics as M
+
+D = 20e-3          # m
+K = 590.0          # N/m (0.59 N/mm: 229.9 MPa at the default geometry, definitions.md)
+
+
+def loop(kind, n=401, noise=0.0, seed=1):
+    d_up = np.linspace(0, D, n)
+    d_dn = d_up[::-1]              # unloading starts at D: a vertical edge where the force drops
+    if kind == "line":
+        f_up, f_dn = K * d_up, K * d_dn
+    elif kind == "parallelogram":
+        f0 = 1.0
+        f_up, f_dn = K * d_up + f0, K * d_dn - f0
+    elif kind == "drop":
+        f_up, f_dn = K * d_up, np.zeros_like(d_dn)
+    rng = np.random.default_rng(seed)
+    f = np.concatenate([f_up, f_dn]) + noise * rng.standard_normal(2 * n)
+    d = np.concatenate([d_up, d_dn])
+    phase = ["loading"] * n + ["unloading"] * n
+    return M.Curve.from_arrays(d, f, phase)
+
+
+def test_elastic_line_has_no_loss_and_the_exact_slope():
+    c = loop("line")
+    e = M.loop_energies(c)
+    assert abs(e["W_D_J"]) < 1e-12 and abs(e["loss_factor"]) < 1e-9
+    assert e["W_S_J"] == pytest.approx(0.5 * K * D ** 2, rel=1e-9)
+    assert M.initial_slope(c) == pytest.approx(K, rel=1e-9)
+
+
+def test_default_geometry_maps_0p59_N_per_mm_to_229p9_MPa():
+    cfg = C.load()
+    from postprocess.metrics import lever_arm_m
+    from ccpj.bead_geometry import BeadGeometry
+    e = M.apparent_bending_modulus(590.0, lever_arm_m(cfg), BeadGeometry.from_config(cfg).second_moment_of_area())
+    assert lever_arm_m(cfg) == pytest.approx(0.1425)
+    assert e / 1e6 == pytest.approx(229.9, rel=0.005)
+
+
+def test_parallelogram_loop():
+    c = loop("parallelogram")
+    e = M.loop_energies(c)
+    f0 = 1.0
+    assert e["W_D_J"] == pytest.approx(2 * f0 * D, rel=1e-9)
+    assert e["W_S_J"] == pytest.approx(0.5 * K * D ** 2, rel=1e-9)
+    assert e["loss_factor"] == pytest.approx(4 * f0 / (math.pi * K * D), rel=1e-9)
+    assert M.residual_displacement(c) == pytest.approx(f0 / K, rel=1e-6)
+
+
+def test_unloading_that_drops_to_zero_gives_two_over_pi():
+    e = M.loop_energies(loop("drop"))
+    assert e["loss_factor"] == pytest.approx(2 / math.pi, rel=1e-9)
+    assert e["loss_factor_convention"] == "W_D/(pi*W_S)"
+
+
+@pytest.mark.parametrize("kind, eta", [("line", 0.0), ("parallelogram", 4 / (math.pi * K * D)), ("drop", 2 / math.pi)])
+def test_noisy_loops(kind, eta):
+    c = loop(kind, noise=0.05)          # 0.05 N rms on forces up to 12 N
+    e = M.loop_energies(c)
+    assert e["loss_factor"] == pytest.approx(eta, abs=0.01)
+    assert M.initial_slope(c) == pytest.approx(K, rel=0.05)
+
+
+def _write(tmp_path, df, name="m.csv"):
+    p = tmp_path / name
+    df.to_csv(p, index=False)
+    return p
+
+
+def _bare(n=50):
+    d = np.concatenate([np.linspace(0, 20, n), np.linspace(20, 0, n)[1:]])
+    return pd.DataFrame({"Extension (mm)": d, "Load (N)": 0.59 * d})
+
+
+def test_bare_instron_csv_with_mapped_columns(tmp_path, cli):
+    p = _write(tmp_path, _bare(200))
+    out = tmp_path / "m.json"
+    res = cli("postprocess/metrics.py", "--csv", p, "--displacement-col", "Extension (mm)",
+              "--force-col", "Load (N)", "--out", out)
+    assert res.returncode == 0, res.stderr
+    m = json.loads(out.read_text())
+    assert m["apparent_bending_modulus_MPa"] == pytest.approx(229.9, rel=0.005)
+    assert abs(m["loss_factor"]) < 1e-6
+
+
+@pytest.mark.parametrize("mutate, words", [
+    (lambda df: df.drop(columns=["Load (N)"]), "missing column 'Load (N)'"),
+    (lambda df: df.assign(**{"Load (N)": df["Load (N)"].where(df.index != 7)}), "NaN"),
+    (lambda df: df.assign(**{"Extension (mm)": 0.0}), "does not advance"),
+    (lambda df: df.iloc[:3], "at least"),
+])
+def test_bad_csv_is_refused_in_one_line(tmp_path, cli, mutate, words):
+    p = _write(tmp_path, mutate(_bare()))
+    res = cli("postprocess/metrics.py", "--csv", p, "--displacement-col", "Extension (mm)", "--force-col", "Load (N)")
+    assert res.returncode == 2
+    lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and words in lines[0], res.stderr

@@ -1,0 +1,75 @@
+"""Run a study: a list of cases, each one YADE run, skipping those already done.
+
+    /usr/bin/python3.11 yade_scripts/study.py [--quick] [--force] [--runs DIR] [--only NAME]
+
+The default study (issue 4) is the bending cycle at 40 and 90 deg, 50 N.  A
+case is skipped when DIR/<case>/run.json says "ok", its config_hash matches
+the configuration it would run now, and curve.csv is there; --force reruns.
+Every case runs in its own process (one YADE scene each); a case that fails
+does not stop the others, and the exit code is 1 if any failed.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from ccpj import config as C  # noqa: E402
+
+PY = "/usr/bin/python3.11"
+
+DEFAULT_STUDY = {
+    "bending_a40_50N": ["bead.cone_angle_deg=40", "test.pretension_N=50"],
+    "bending_a90_50N": ["bead.cone_angle_deg=90", "test.pretension_N=50"],
+}
+
+
+def is_done(out: Path, cfg: dict) -> bool:
+    rj = out / "run.json"
+    if not rj.is_file() or not (out / "curve.csv").is_file():
+        return False
+    rec = json.loads(rj.read_text())
+    return rec.get("status") == "ok" and rec.get("config_hash") == C.config_hash(cfg)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true", help="numerics.resolution = fast")
+    ap.add_argument("--force", action="store_true", help="rerun cases that are complete")
+    ap.add_argument("--runs", type=Path, default=ROOT / "runs")
+    ap.add_argument("--only", action="append", help="run only this case (repeatable)")
+    args = ap.parse_args(argv)
+    extra = ["numerics.resolution=fast"] if args.quick else []
+    cases = {k: v for k, v in DEFAULT_STUDY.items() if not args.only or k in args.only}
+    failed, walls = [], []
+    t0 = time.time()
+    for n, (name, over) in enumerate(cases.items(), 1):
+        cfg = C.load(overrides=over + extra)
+        out = args.runs / name
+        if not args.force and is_done(out, cfg):
+            print(f"[{n}/{len(cases)}] {name}: complete for this configuration, skipped (--force reruns)", flush=True)
+            continue
+        eta = f", about {(len(cases) - n + 1) * sum(walls) / len(walls):.0f} s left" if walls else ""
+        print(f"[{n}/{len(cases)}] {name}: running (elapsed {time.time() - t0:.0f} s{eta})", flush=True)
+        t = time.time()
+        cmd = [PY, str(ROOT / "yade_scripts" / "run_test.py"), "--out", str(out)]
+        for o in over + extra:
+            cmd += ["--set", o]
+        rc = subprocess.call(cmd)
+        walls.append(time.time() - t)
+        if rc != 0:
+            failed.append(name)
+            print(f"[{n}/{len(cases)}] {name}: FAILED (exit {rc}), see {out / 'run.json'}", flush=True)
+    print(f"study: {len(cases) - len(failed)} of {len(cases)} cases ok in {time.time() - t0:.0f} s"
+          + (f"; failed: {', '.join(failed)}" if failed else ""), flush=True)
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
