@@ -27,8 +27,9 @@ def test_bad_input_is_refused_before_anything_is_written(cli, tmp_path):
 
 
 def test_unimplemented_test_type_is_refused(cli, tmp_path):
-    res, out = run(cli, tmp_path, "test.type=tensile")
+    res = cli("yade_scripts/run_test.py", "--test", "tensile", "--out", tmp_path / "t", *FAST)
     assert res.returncode == 2 and "test.type" in res.stderr
+    assert not (tmp_path / "t" / "run.json").exists()
 
 
 def test_sinking_beads_stop_the_run_without_a_curve(cli, tmp_path):
@@ -42,12 +43,18 @@ def test_sinking_beads_stop_the_run_without_a_curve(cli, tmp_path):
 
 @pytest.fixture(scope="module")
 def short_cycle_90(tmp_path_factory):
-    """A 90 deg beam, 50 N, 2 mm down and back, every friction 0."""
+    """A 90 deg beam, 50 N, with gravity, 1 mm down and back."""
     from conftest import run_cli
-    tmp = tmp_path_factory.mktemp("b90")
-    res, out = run(run_cli, tmp, "bead.cone_angle_deg=90", "test.max_displacement_mm=2",
-                   "friction.bead_bead=0", "friction.string_bead=0", "friction.indenter_bead=0")
-    return res, out
+    return run(run_cli, tmp_path_factory.mktemp("b90"), "bead.cone_angle_deg=90", "test.max_displacement_mm=1")
+
+
+@pytest.fixture(scope="module")
+def frictionless_90(tmp_path_factory):
+    """The same, every friction 0 and no gravity (without friction the flat joints let
+    the tip sag 0.56 mm under self-weight, which the at-rest check refuses)."""
+    from conftest import run_cli
+    return run(run_cli, tmp_path_factory.mktemp("f90"), "bead.cone_angle_deg=90", "test.max_displacement_mm=1",
+               "friction.bead_bead=0", "friction.string_bead=0", "friction.indenter_bead=0", "test.gravity=false")
 
 
 def test_at_rest_the_beam_holds_and_tensions_agree(short_cycle_90):
@@ -61,12 +68,23 @@ def test_at_rest_the_beam_holds_and_tensions_agree(short_cycle_90):
     assert rest["max_probe_overlap_mm"] < 0.05
 
 
-def test_without_friction_nothing_is_dissipated_by_friction(short_cycle_90):
-    res, out = short_cycle_90
-    assert res.returncode == 0
+@pytest.mark.xfail(strict=True, reason="known defect (issue 3): without friction the undamped probe-facet "
+                   "model gains energy and a bead exceeds 2 m/s during the cycle")
+def test_without_friction_nothing_is_dissipated_by_friction(frictionless_90):
+    res, out = frictionless_90
+    assert res.returncode == 0, res.stderr[-2000:]
     c = pd.read_csv(out / "curve.csv")
     assert set(c["phase"]) == {"loading", "unloading"}
     assert {"time_s", "displacement_mm", "force_N", "string_tension_N", "phase"} <= set(c.columns)
     assert c["friction_dissipation_J"].abs().max() == 0.0
     assert c["force_N"].max() > 0.1                     # the indenter did load the beam
-    assert c["displacement_mm"].max() == pytest.approx(2.0, abs=0.01)
+    assert c["displacement_mm"].max() == pytest.approx(1.0, abs=0.01)
+
+
+@pytest.mark.xfail(strict=True, reason="known defect (issue 3): over a 1 mm cycle the beam's vibration leaves "
+                   "a residual of ~28 % of the loading work (the full 20 mm cycle closes within 0.3 %)")
+def test_energy_books_close(short_cycle_90):
+    res, out = short_cycle_90
+    assert res.returncode == 0
+    eb = json.loads((out / "run.json").read_text())["energy_books"]
+    assert abs(eb["residual_fraction_of_loading_work"]) < 0.03

@@ -74,6 +74,13 @@ class Beam:
     bore_planes: list = field(default_factory=list)       # per bead: the two bore-end x in bead frame
     string_lengths: dict = field(default_factory=dict)
 
+    def set_gravity(self, g: float) -> None:
+        """Gravity g (m/s2, acting in -z) on the real masses: NewtonIntegrator pulls the
+        scaled string-node masses, a permanent force on each node takes back the excess."""
+        for nid, real in zip(self.node_ids[:-1], self.node_real_mass[:-1]):
+            excess = O.bodies[nid].state.mass - real
+            O.forces.setPermF(nid, V3(0, 0, excess * g))
+
     @property
     def tip_id(self) -> int:
         return self.bead_ids[-1]
@@ -236,11 +243,9 @@ def _build_string(beam: Beam, mats: dict, s: dict, per_bead: int) -> None:
         b.state.inertia = V3(1, 1, 1) * (real * scale * rs * rs * 0.4)
         b.state.blockedDOFs = "XYZ"          # a string carries no moment
         beam.node_real_mass.append(real)
-        O.forces.setPermF(nid, V3(0, 0, (real * scale - real) * GRAVITY))
     # glue the string to the tip bead (Fig. S9: clamped and glued in the top bead)
     tip_node = beam.node_ids[-1]
     O.bodies[tip_node].state.mass = TINY_MASS
-    O.forces.setPermF(tip_node, V3(0, 0, 0))
     O.bodies.addToClump([tip_node], beam.tip_id)
     _set_clump_mass(beam.tip_id, beam.bead_mass, *beam.bead_inertia)
 

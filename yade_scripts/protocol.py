@@ -288,10 +288,15 @@ class BendingTest:
                 # proportional approach: the last 20 % of the force slows the pull
                 anchor.state.vel = V3(-v_max * float(np.clip(err / (0.2 * target), -1, 1)), 0, 0)
                 self._run(chunk)
+                pen = self.mon.contacts()["max_pen"]
+                if pen > MAX_PROBE_OVERLAP:
+                    raise SimulationError(f"pretension at {T:.2f} N: a probe overlaps a facet by {pen * 1e3:.4f} mm "
+                                          f"(> {MAX_PROBE_OVERLAP * 1e3} mm): beads sink into each other")
                 if O.time - t0 > 5 * target / k_string / v_max + 0.5:
                     raise SimulationError(f"pretension: reached {T:.2f} N of {target:.2f} N in {O.time - t0:.2f} s")
         anchor.state.vel = V3(0, 0, 0)
         nw.gravity = gravity
+        self.beam.set_gravity(-gravity[2])
         self.checks["pretension"] = {"anchor_pull_mm": (self.anchor_x0 - anchor.state.pos[0]) * 1e3,
                                      "tension_N": self.mon.tension_base(), "time_s": O.time - t0}
         self.settle()
