@@ -39,6 +39,7 @@ ENERGY_COLUMNS = {
     "friction_dissipation_J": "friction dissipation",
     "bead_contact_energy_J": "elastic, bead contacts",
     "string_energy_J": "elastic, string",
+    "other_elastic_energy_J": "elastic, guides and indenter",
     "gravity_energy_J": "potential (gravity)",
     "kinetic_energy_J": "kinetic",
     "damping_dissipation_J": "numerical damping",
@@ -114,14 +115,16 @@ def figure_energy(run, out: Path) -> str | None:
         return None
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
     base = c.iloc[0]
-    t = range(len(c))
+    # travel along the cycle: down to D while loading, then D + (D - d) back up
+    d_max = c["displacement_mm"].max()
+    t = c["displacement_mm"].where(c["phase"] == "loading", 2 * d_max - c["displacement_mm"])
     cols = []
     for col, label in ENERGY_COLUMNS.items():
         if col in c.columns:
             y = c[col] - (base[col] if col not in ("indenter_work_J", "friction_dissipation_J", "damping_dissipation_J") else 0)
             ax.plot(t, y * 1e3, lw=1.3, label=label)
             cols.append(col)
-    ax.set_xlabel("sample (loading, then unloading)")
+    ax.set_xlabel(f"indenter path along the cycle (mm): down to {d_max:.0f}, then back")
     ax.set_ylabel("energy since the start of loading (mJ)")
     ax.set_title(f"Energy budget, {_label(run)} (cf. Fig. S28)")
     ax.grid(alpha=0.3)
