@@ -69,7 +69,8 @@ def _save(fig, path: Path) -> None:
     plt.close(fig)
 
 
-def figure_loops(runs, out: Path) -> str | None:
+def _figure_vs_travel(runs, out: Path, column: str, ylabel: str, title: str, name: str) -> str | None:
+    """One curve per successful run of ``column`` against the indenter travel; PNG + CSV."""
     ok = [r for r in runs if r["curve"] is not None]
     if not ok:
         return None
@@ -77,36 +78,25 @@ def figure_loops(runs, out: Path) -> str | None:
     rows = []
     for r in ok:
         c = r["curve"]
-        ax.plot(c["displacement_mm"], c["force_N"], lw=1.4, label=_label(r))
-        rows.append(c.assign(run=r["name"])[["run", "phase", "displacement_mm", "force_N"]])
+        ax.plot(c["displacement_mm"], c[column], lw=1.4, label=_label(r))
+        rows.append(c.assign(run=r["name"])[["run", "phase", "displacement_mm", column]])
     ax.set_xlabel("indenter travel (mm)")
-    ax.set_ylabel("indenter force (N)")
-    ax.set_title("Bending loops (cf. Fig. S23b)")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    _save(fig, out / "loops.png")
-    write_csv(out / "loops.csv", pd.concat(rows))
-    return "loops.png"
+    _save(fig, out / f"{name}.png")
+    write_csv(out / f"{name}.csv", pd.concat(rows))
+    return f"{name}.png"
+
+
+def figure_loops(runs, out: Path) -> str | None:
+    return _figure_vs_travel(runs, out, "force_N", "indenter force (N)", "Bending loops (cf. Fig. S23b)", "loops")
 
 
 def figure_tension(runs, out: Path) -> str | None:
-    ok = [r for r in runs if r["curve"] is not None]
-    if not ok:
-        return None
-    fig, ax = plt.subplots(figsize=(6.4, 4.0))
-    rows = []
-    for r in ok:
-        c = r["curve"]
-        ax.plot(c["displacement_mm"], c["string_tension_N"], lw=1.4, label=_label(r))
-        rows.append(c.assign(run=r["name"])[["run", "phase", "displacement_mm", "string_tension_N"]])
-    ax.set_xlabel("indenter travel (mm)")
-    ax.set_ylabel("string tension at the base (N)")
-    ax.set_title("String tension during bending (cf. Fig. S3)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    _save(fig, out / "tension.png")
-    write_csv(out / "tension.csv", pd.concat(rows))
-    return "tension.png"
+    return _figure_vs_travel(runs, out, "string_tension_N", "string tension at the base (N)",
+                             "String tension during bending (cf. Fig. S3)", "tension")
 
 
 def figure_energy(run, out: Path) -> str | None:

@@ -1,0 +1,56 @@
+"""The postprocess chain on a synthetic run folder: metrics.json, figures, report, study skip."""
+import json
+
+import numpy as np
+import pandas as pd
+
+from ccpj import config as C
+
+
+def fake_run(root, name, angle, status="ok"):
+    d = root / name
+    d.mkdir(parents=True)
+    cfg = C.load(overrides=[f"bead.cone_angle_deg={angle}"])
+    rec = {"status": status, "config": cfg, "config_hash": C.config_hash(cfg), "energy_books": {}}
+    if status != "ok":
+        rec["failure"] = "a probe overlaps a facet by 0.06 mm"
+    else:
+        up = np.linspace(0, 20, 101)
+        dn = up[::-1]
+        df = pd.DataFrame({"time_s": np.arange(202) * 1e-3, "phase": ["loading"] * 101 + ["unloading"] * 101,
+                           "displacement_mm": np.concatenate([up, dn]),
+                           "force_N": np.concatenate([0.59 * up, 0.59 * dn - 0.5]),
+                           "string_tension_N": 50 + 0.05 * np.concatenate([up, dn]),
+                           "friction_dissipation_J": np.linspace(0, 0.01, 202),
+                           "bead_contact_energy_J": 0.001, "string_energy_J": 0.49})
+        df.to_csv(d / "curve.csv", index=False)
+    (d / "run.json").write_text(json.dumps(rec))
+    return d
+
+
+def test_metrics_and_report_from_run_folders(tmp_path, cli):
+    runs = tmp_path / "runs"
+    a = fake_run(runs, "bending_a40_50N", 40)
+    fake_run(runs, "bending_a90_50N", 90, status="failed")
+    res = cli("postprocess/metrics.py", a)
+    assert res.returncode == 0, res.stderr
+    m = json.loads((a / "metrics.json").read_text())
+    assert abs(m["apparent_bending_modulus_MPa"] - 229.9) < 1.5
+    assert m["tension_change_N"] == 1.0 and m["loss_factor_convention"] == "W_D/(pi*W_S)"
+    res = cli("postprocess/report.py", "--runs", runs, "--out", tmp_path / "rep")
+    assert res.returncode == 0, res.stderr
+    html = (tmp_path / "rep" / "index.html").read_text()
+    assert "Failed runs" in html and "overlaps a facet" in html and "loops.png" in html
+    s2 = pd.read_csv(tmp_path / "rep" / "table_s2.csv")
+    assert set(s2["quantity"]) == {"apparent_bending_modulus_MPa", "loss_factor"}
+    assert (tmp_path / "rep" / "loops.png").stat().st_size > 1000
+    assert len(pd.read_csv(tmp_path / "rep" / "summary.csv")) == 2
+
+
+def test_study_skips_a_complete_case_with_the_same_configuration(tmp_path):
+    from yade_scripts.study import is_done
+    cfg = C.load(overrides=["bead.cone_angle_deg=40"])
+    d = fake_run(tmp_path, "c", 40)
+    assert is_done(d, cfg)
+    assert not is_done(d, C.load(overrides=["bead.cone_angle_deg=40", "test.pretension_N=70"]))
+    assert not is_done(fake_run(tmp_path, "f", 40, status="failed"), cfg)
