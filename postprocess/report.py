@@ -182,7 +182,8 @@ def write_report(runs, out: Path) -> Path:
     if len(failed):
         parts.append("<h2 class='fail'>Failed runs</h2><ul>" + "".join(
             f"<li class='fail'><b>{html.escape(str(r.run))}</b>: {html.escape(str(r.failure))}</li>" for r in failed.itertuples()) + "</ul>")
-    parts.append("<h2>Runs</h2>" + _table_html(summ))
+    # the reasons of failures are listed above; the table stays narrow
+    parts.append("<h2>Runs</h2>" + _table_html(summ.drop(columns=["failure"], errors="ignore")))
     if len(s2):
         parts.append("<h2>Table S2: experiment, seed FE, this model</h2>" + _table_html(s2))
     for f in figs:
