@@ -49,7 +49,8 @@ def make_engines(cfg: dict) -> None:
              wrapper.Ig2_Sphere_GridConnection_ScGridCoGeom()],
             [wrapper.Ip2_FrictMat_FrictMat_FrictPhys(),
              wrapper.Ip2_CohFrictMat_CohFrictMat_CohFrictPhys(setCohesionNow=True, setCohesionOnNewContacts=False)],
-            [wrapper.Law2_ScGeom_FrictPhys_CundallStrack(), wrapper.Law2_ScGeom6D_CohFrictPhys_CohesionMoment(),
+            [wrapper.Law2_ScGeom_FrictPhys_CundallStrack(sphericalBodies=False),  # torques from the contact point: facets are not spheres
+             wrapper.Law2_ScGeom6D_CohFrictPhys_CohesionMoment(),
              wrapper.Law2_ScGridCoGeom_FrictPhys_CundallStrack()]),
         wrapper.NewtonIntegrator(gravity=V3(0, 0, -GRAVITY if cfg["test"]["gravity"] else 0.0),
                                  damping=cfg["numerics"]["damping"], label="newton"),
