@@ -68,8 +68,6 @@ def test_at_rest_the_beam_holds_and_tensions_agree(short_cycle_90):
     assert rest["max_probe_overlap_mm"] < 0.05
 
 
-@pytest.mark.xfail(strict=True, reason="known defect (issue 3): without friction the undamped probe-facet "
-                   "model gains energy and a bead exceeds 2 m/s during the cycle")
 def test_without_friction_nothing_is_dissipated_by_friction(frictionless_90):
     res, out = frictionless_90
     assert res.returncode == 0, res.stderr[-2000:]
