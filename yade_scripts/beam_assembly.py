@@ -119,7 +119,6 @@ def _materials(cfg: dict, layout: BeadLayout) -> dict:
     big_friction = math.atan(1e3)   # YADE takes the smaller friction angle of a pair
     mats["facet"] = O.materials.append(wrapper.FrictMat(young=1e30, poisson=1.0, density=1.0,
                                                         frictionAngle=big_friction, label="facet"))
-    s_area = string_area(2 * s["string_radius"])
     mats["string"] = O.materials.append(wrapper.CohFrictMat(
         young=s["string_E"], poisson=0.0, density=s["string_density"], frictionAngle=big_friction,
         normalCohesion=1e300, shearCohesion=1e300, momentRotationLaw=False, label="string"))
@@ -134,7 +133,6 @@ def _materials(cfg: dict, layout: BeadLayout) -> dict:
     mats["indenter"] = O.materials.append(wrapper.FrictMat(
         young=layout.indenter_kn / (2 * INDENTER_RADIUS), poisson=layout.ks_ratio, density=1.0,
         frictionAngle=math.atan(s["mu_indenter_bead"]), label="indenter"))
-    _ = s_area
     return mats
 
 
