@@ -127,14 +127,7 @@ class BeadGeometry:
         else:
             pts = []
             for i in range(4):
-                p, prev, nxt = c[i], c[i - 1], c[(i + 1) % 4]
-                u1 = (prev - p) / np.linalg.norm(prev - p)
-                u2 = (nxt - p) / np.linalg.norm(nxt - p)
-                theta = math.acos(np.clip(u1 @ u2, -1, 1))
-                d = self.edge_radius / math.tan(theta / 2)          # tangent length
-                bis = (u1 + u2) / np.linalg.norm(u1 + u2)
-                centre = p + bis * self.edge_radius / math.sin(theta / 2)
-                t1, t2 = p + u1 * d, p + u2 * d
+                centre, _, t1, t2 = fillet(c[i], c[i - 1], c[(i + 1) % 4], self.edge_radius)
                 a1 = math.atan2(*(t1 - centre)[::-1])
                 a2 = math.atan2(*(t2 - centre)[::-1])
                 # the short way round from t1 to t2
@@ -193,6 +186,17 @@ class BeadGeometry:
                 n = -n
             inside &= ((x - p[0]) * n[0] + (r - p[1]) * n[1]) < -tol
         return inside
+
+
+def fillet(corner: np.ndarray, prev: np.ndarray, nxt: np.ndarray, radius: float):
+    """Fillet of radius ``radius`` in the section corner between edges to prev and nxt:
+    (centre, tangent length along each edge, tangent point on the prev edge, on the nxt edge)."""
+    u1 = (prev - corner) / np.linalg.norm(prev - corner)
+    u2 = (nxt - corner) / np.linalg.norm(nxt - corner)
+    theta = math.acos(float(np.clip(u1 @ u2, -1, 1)))
+    d = radius / math.tan(theta / 2)
+    bis = (u1 + u2) / np.linalg.norm(u1 + u2)
+    return corner + bis * radius / math.sin(theta / 2), d, corner + u1 * d, corner + u2 * d
 
 
 def _signed_area(pts: np.ndarray) -> float:

@@ -14,7 +14,6 @@ needs SI calls ``si(cfg)`` which returns metres, radians, pascals and newtons.
 """
 from __future__ import annotations
 
-import copy
 import hashlib
 import json
 import math
@@ -336,6 +335,3 @@ def readme_table() -> str:
         rows.append(f"| `{p.key}` | {p.unit} | {default} | {allowed} | {p.source} | {p.doc} |")
     return "\n".join(rows)
 
-
-def copy_config(cfg: dict) -> dict:
-    return copy.deepcopy(cfg)

@@ -55,7 +55,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ccpj.bead_geometry import BeadGeometry
+from ccpj.bead_geometry import BeadGeometry, fillet
 
 EDGE_PROBE_MIN_RADIUS = 0.02e-3   # m: a sharp edge (Rp = 0) is a 0.02 mm fillet
 GUIDE_RADIUS = 0.15e-3            # m
@@ -139,10 +139,9 @@ def plane_strain_modulus(E: float, nu: float) -> float:
     return E / (1.0 - nu * nu)
 
 
-def _face_frame(p0: np.ndarray, p1: np.ndarray):
+def _unit(p0: np.ndarray, p1: np.ndarray) -> np.ndarray:
     """Unit generator from p0 to p1 in the (x, r) half-plane."""
-    d = p1 - p0
-    return d / np.linalg.norm(d), float(np.linalg.norm(d))
+    return (p1 - p0) / np.linalg.norm(p1 - p0)
 
 
 def _revolve_point(x: float, r: float, phi: float) -> np.ndarray:
@@ -205,14 +204,6 @@ def _conical_strip_area(p0, p1) -> float:
     return math.pi * (p0[1] + p1[1]) * float(np.linalg.norm(np.asarray(p1) - np.asarray(p0)))
 
 
-def _fillet_centre(corner, prev, nxt, radius):
-    u1 = (prev - corner) / np.linalg.norm(prev - corner)
-    u2 = (nxt - corner) / np.linalg.norm(nxt - corner)
-    theta = math.acos(float(np.clip(u1 @ u2, -1, 1)))
-    bis = (u1 + u2) / np.linalg.norm(u1 + u2)
-    return corner + bis * radius / math.sin(theta / 2), radius / math.tan(theta / 2)
-
-
 def bead_layout(geom: BeadGeometry, E: float, nu: float, string_radius: float,
                 resolution: str | Resolution = "default") -> BeadLayout:
     res = RESOLUTIONS[resolution] if isinstance(resolution, str) else resolution
@@ -227,11 +218,11 @@ def bead_layout(geom: BeadGeometry, E: float, nu: float, string_radius: float,
     phase = math.pi / 2 - 2 * math.pi / n_az * 0.25
 
     r_edge = max(geom.edge_radius, EDGE_PROBE_MIN_RADIUS)
-    cA, tA = _fillet_centre(A, D, B, r_edge)      # female rim: neighbours D (outer surface) and B
-    cC, tC = _fillet_centre(C, B, D, r_edge)      # male tip: neighbours B (bore) and D
+    cA, tA, _, _ = fillet(A, D, B, r_edge)      # female rim: neighbours D (outer surface) and B
+    cC, tC, _, _ = fillet(C, B, D, r_edge)      # male tip: neighbours B (bore) and D
     # straight parts of the two conical faces (between the fillet tangent points)
-    uF, lenF = _face_frame(A, B)                   # female face, rim -> bore
-    uM, lenM = _face_frame(C, D)                   # male face, tip -> base
+    uF = _unit(A, B)                               # female face, rim -> bore
+    uM = _unit(C, D)                               # male face, tip -> base
     t_obtuse = geom.edge_radius / math.tan((math.pi - geom.cone_angle) / 2)
     f0, f1 = A + uF * tA, B - uF * t_obtuse
     m0, m1 = C + uM * tC, D - uM * t_obtuse
@@ -288,9 +279,9 @@ def bead_layout(geom: BeadGeometry, E: float, nu: float, string_radius: float,
             guides.append((_revolve_point(x, geom.inner_radius + GUIDE_RADIUS, phi), GUIDE_RADIUS))
 
     # top of the outer cylinder, for the indenter (tip bead only)
-    tD = t_obtuse if geom.cone_angle < math.pi / 2 - 1e-9 else geom.edge_radius
-    o0 = np.array([tA if geom.cone_angle < math.pi / 2 - 1e-9 else geom.edge_radius, geom.outer_radius])
-    o1 = np.array([L - tD, geom.outer_radius])
+    # (at 90 deg both corners are right angles: tA = t_obtuse = Rp)
+    o0 = np.array([tA, geom.outer_radius])
+    o1 = np.array([L - t_obtuse, geom.outer_radius])
     outer = []
     n_sector = max(2, int(round(n_az * 2 * INDENTER_SECTOR / (2 * math.pi))))
     for k in range(n_sector):
