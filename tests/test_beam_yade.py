@@ -26,6 +26,16 @@ def test_bad_input_is_refused_before_anything_is_written(cli, tmp_path):
     assert not (out / "curve.csv").exists() and not (out / "run.json").exists()
 
 
+def test_the_yade_launcher_finds_the_project(tmp_path):
+    # `yade -x` sets __file__ to the launcher; the script must still find its modules
+    import subprocess
+    from conftest import ROOT
+    res = subprocess.run(["yade", "-n", "-x", "yade_scripts/run_test.py", "--test", "bending", "--out",
+                          str(tmp_path / "y"), "--set", "test.pretension_N=-1"], cwd=ROOT, capture_output=True, text=True)
+    assert res.returncode == 2, res.stderr[-500:]
+    assert "test.pretension_N" in res.stderr and "ModuleNotFoundError" not in res.stderr
+
+
 def test_unimplemented_test_type_is_refused(cli, tmp_path):
     res = cli("yade_scripts/run_test.py", "--test", "tensile", "--out", tmp_path / "t", *FAST)
     assert res.returncode == 2 and "test.type" in res.stderr

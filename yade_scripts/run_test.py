@@ -22,7 +22,10 @@ import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+# Under `yade -x script.py` __file__ is the launcher (/usr/bin/yade) and the
+# script's own path is sys.argv[0]; under python3 both name this file.
+_SCRIPT = __file__ if __file__.endswith("run_test.py") else sys.argv[0]
+sys.path.insert(0, str(Path(_SCRIPT).resolve().parent))
 import yade_env  # noqa: E402  (sets up sys.path and imports yade)
 from yade_env import O, ROOT, yade_version  # noqa: E402
 
