@@ -42,7 +42,8 @@ overlap: male-surface probes take the interior bands of the face, the two edge
 rings take the edge strips at either end, whose width w_e (edge_strip_width)
 makes an edge ring that carries the load alone as stiff as an elastic line
 contact.  Shear: ks/kn = (1 - nu)/2 (G/E' of
-the same layer).  Bore guides are line contacts of the bead resin: kn = E' x (string diameter).
+the same layer).  Bore guides are line contacts: the resin's side E' x (string
+diameter) in series with the nylon's side E_s x (string diameter).
 The indenter (the rounded edge of an acrylic plate, Fig. S17, across the
 bead's top: crossed cylinders) is a Hertz point contact linearised at 1 N,
 kn = (6 E*^2 R F)^(1/3) with R = sqrt(R_indenter Ro): ~2e5 N/m, stiff against
@@ -171,32 +172,44 @@ def _incentre(tri: np.ndarray):
     return centre, area, 2 * area / (a + b + c)
 
 
+def _point_triangle(p: np.ndarray, tri: np.ndarray) -> tuple[float, float, np.ndarray, np.ndarray]:
+    """(distance from p to the triangle, signed distance to its plane, unit normal, nearest point)."""
+    n = np.cross(tri[1] - tri[0], tri[2] - tri[0])
+    n /= np.linalg.norm(n)
+    d = float((p - tri[0]) @ n)
+    foot = p - d * n
+    v0, v1, v2 = tri[1] - tri[0], tri[2] - tri[0], foot - tri[0]
+    d00, d01, d11, d20, d21 = v0 @ v0, v0 @ v1, v1 @ v1, v2 @ v0, v2 @ v1
+    den = d00 * d11 - d01 * d01
+    v = (d11 * d20 - d01 * d21) / den
+    w = (d00 * d21 - d01 * d20) / den
+    if min(v, w) >= 0 and v + w <= 1:
+        return abs(d), d, n, foot
+    # outside: the nearest point is on an edge
+    near = min((a + float(np.clip((foot - a) @ (b - a) / ((b - a) @ (b - a)), 0.0, 1.0)) * (b - a)
+                for a, b in ((tri[0], tri[1]), (tri[1], tri[2]), (tri[2], tri[0]))),
+               key=lambda q: float(np.linalg.norm(foot - q)))
+    return float(np.linalg.norm(p - near)), d, n, near
+
+
 def seat_on_facets(centre: np.ndarray, radius: float, facets: np.ndarray) -> np.ndarray:
-    """Move a probe along the normal of the facet under it so that it just touches it.
+    """Move a probe along the normal of the facet nearest to it so that it just touches it.
 
     The facets are chords of the curved surface (inscribed polygon), up to
     r (1 - cos(pi/N)) inside it: a probe laid out on the true surface would
     stand off by that much (0.25 mm at the rim for N = 12) and a joint would
-    have to open that far before its edge caught."""
-    best, best_d, best_out = None, np.inf, np.inf
-    for tri in facets:
-        n = np.cross(tri[1] - tri[0], tri[2] - tri[0])
-        n /= np.linalg.norm(n)
-        d = float((centre - tri[0]) @ n)
-        foot = centre - d * n
-        # barycentric inside test of the foot point
-        v0, v1, v2 = tri[1] - tri[0], tri[2] - tri[0], foot - tri[0]
-        d00, d01, d11, d20, d21 = v0 @ v0, v0 @ v1, v1 @ v1, v2 @ v0, v2 @ v1
-        den = d00 * d11 - d01 * d01
-        v = (d11 * d20 - d01 * d21) / den
-        w = (d00 * d21 - d01 * d20) / den
-        # how far the foot is outside the triangle (0 inside), in barycentric units
-        out = max(0.0, -v, -w, v + w - 1)
-        if (out, abs(d)) < (best_out, best_d):
-            best, best_d, best_out = foot + np.sign(d if d != 0 else 1.0) * radius * n, abs(d), out
-    if best_out > 0.05:
-        raise ValueError("probe is over no facet of the surface it must press on")
-    return best
+    have to open that far before its edge caught.  "Nearest" is the true
+    point-triangle distance: ranking by "the foot of the normal falls inside"
+    first (as until issue 5) picked, for a rim probe whose foot fell a hair
+    outside its own chord, a triangle on the far side of the cone, and seated
+    the probe there behind the face, where it pulled the beads together."""
+    dist, d, n, near = min((_point_triangle(centre, tri) for tri in facets), key=lambda x: x[0])
+    foot = centre - d * n
+    off = float(np.linalg.norm(foot - near))
+    if off > 0.5e-3:
+        raise ValueError(f"probe is {off * 1e3:.3f} mm beside the surface it must press on")
+    # a foot just beside the chord (rim probes: the chord is inside the circle) moves onto it
+    return near + np.sign(d if d != 0 else 1.0) * radius * n
 
 
 def _conical_strip_area(p0, p1) -> float:

@@ -43,3 +43,40 @@ def test_edge_rings_sit_on_the_fillet_and_touch_the_mating_face():
     assert edges and all(p.radius == pytest.approx(0.5e-3) for p in edges)
     roles = {p.role for p in lay.probes}
     assert roles == {"male_surface", "male_tip_edge", "female_rim_edge"}
+
+
+@pytest.mark.parametrize("res", ["fast", "default"])
+@pytest.mark.parametrize("angle", [30, 40, 60, 90])
+def test_edge_rings_sit_at_their_own_corner(angle, res):
+    """Each edge probe stays at its fillet (rim probes at the outer rim, tip probes at the bore):
+    a probe seated on the far side of the cone would sit behind the mating face and pull the
+    beads together (the 40 deg bug found in issue 5: rim probes at 1.3 mm from the axis)."""
+    g = BeadGeometry.from_mm(15, 15, 0.78, angle, 0.05)
+    lay = _layout(angle, res=res)
+    sag = g.outer_radius * (1 - math.cos(math.pi / 12))          # chord sag at the coarsest (fast) grid
+    for p in lay.probes:
+        rho = math.hypot(p.center[1], p.center[2])
+        if p.role == "female_rim_edge":
+            assert g.outer_radius - sag - 2 * p.radius <= rho <= g.outer_radius and p.center[0] < 0.5e-3
+        elif p.role == "male_tip_edge":
+            assert rho < g.inner_radius + 2 * p.radius and p.center[0] > g.length - 2 * p.radius
+
+
+@pytest.mark.parametrize("angle", [40, 60])
+def test_rim_probes_touch_the_male_facets_from_the_cavity_side(angle):
+    """The rim probe of bead k+1 touches bead k's nearest male facet from outside bead k's
+    material: signed distance +radius along the facet normal that points out of the face (+x)."""
+    g = BeadGeometry.from_mm(15, 15, 0.78, angle, 0.05)
+    lay = _layout(angle, res="fast")
+    for p in lay.probes:
+        if p.role != "female_rim_edge":
+            continue
+        q = p.center + np.array([g.length, 0.0, 0.0])          # into bead k's frame
+        best = None
+        for tri in lay.male_facets:
+            n = np.cross(tri[1] - tri[0], tri[2] - tri[0])
+            n = n / np.linalg.norm(n) * (1 if n[0] > 0 else -1)
+            dist = float(np.linalg.norm(q - tri.mean(axis=0)))
+            if best is None or dist < best[0]:
+                best = (dist, float((q - tri[0]) @ n))
+        assert best[1] == pytest.approx(p.radius, abs=1e-9)
