@@ -40,6 +40,14 @@ def write_csv(path, frame) -> None:
         frame.to_csv(tmp, index=False, float_format="%.9g")
 
 
+def save_figure(fig, path) -> None:
+    """A matplotlib figure as PNG, atomically; the figure is closed."""
+    import matplotlib.pyplot as plt
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=130, bbox_inches="tight", format="png")
+    plt.close(fig)
+
+
 def _jsonable(x):
     try:
         import numpy as np

@@ -27,7 +27,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from ccpj import config as C  # noqa: E402
-from ccpj.io import atomic_path, write_csv, write_text  # noqa: E402
+from ccpj.io import save_figure, write_csv, write_text  # noqa: E402
 
 # Table S2 (40 deg beads, 50 N): experiment and the seed's ABAQUS model by bead-bead friction
 TABLE_S2 = {
@@ -63,12 +63,6 @@ def _label(run) -> str:
     return f"{run['name']}: {b.get('cone_angle_deg', '?'):g} deg, {t.get('pretension_N', '?'):g} N"
 
 
-def _save(fig, path: Path) -> None:
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=130, bbox_inches="tight", format="png")
-    plt.close(fig)
-
-
 def _figure_vs_travel(runs, out: Path, column: str, ylabel: str, title: str, name: str) -> str | None:
     """One curve per successful run of ``column`` against the indenter travel; PNG + CSV."""
     ok = [r for r in runs if r["curve"] is not None]
@@ -85,7 +79,7 @@ def _figure_vs_travel(runs, out: Path, column: str, ylabel: str, title: str, nam
     ax.set_title(title)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    _save(fig, out / f"{name}.png")
+    save_figure(fig, out / f"{name}.png")
     write_csv(out / f"{name}.csv", pd.concat(rows))
     return f"{name}.png"
 
@@ -120,7 +114,7 @@ def figure_energy(run, out: Path) -> str | None:
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     name = f"energy_{run['name'].replace('/', '_')}.png"
-    _save(fig, out / name)
+    save_figure(fig, out / name)
     write_csv(out / name.replace(".png", ".csv"), c[["phase", "displacement_mm"] + cols])
     return name
 
