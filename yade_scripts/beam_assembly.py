@@ -122,13 +122,11 @@ def _materials(cfg: dict, layout: BeadLayout) -> dict:
     mats["string"] = O.materials.append(wrapper.CohFrictMat(
         young=s["string_E"], poisson=0.0, density=s["string_density"], frictionAngle=big_friction,
         normalCohesion=1e300, shearCohesion=1e300, momentRotationLaw=False, label="string"))
-    # guide: kn = 2 a Eg Rg / (a + Eg Rg) with a = E_s R_s  ->  Eg Rg = kn a / (2a - kn)
-    a = s["string_E"] * s["string_radius"]
-    kn = layout.guide_kn
-    if kn >= 2 * a:
-        raise RuntimeError("bore guide stiffness exceeds what the string modulus allows")
+    # guide: YADE's harmonic mean kn = 2 a b / (a + b), a = E_s R_s (string), b = Eg Rg, is two springs in
+    # series, 2a (the nylon's side of the line contact) and 2b; 2b = guide_kn is the resin's side.  (Until
+    # issue 5 the pair was forced to guide_kn, which cannot be done once the resin is stiffer than the nylon.)
     mats["guide"] = O.materials.append(wrapper.FrictMat(
-        young=kn * a / (2 * a - kn) / GUIDE_RADIUS, poisson=layout.ks_ratio, density=MEMBER_DENSITY,
+        young=layout.guide_kn / (2 * GUIDE_RADIUS), poisson=layout.ks_ratio, density=MEMBER_DENSITY,
         frictionAngle=math.atan(s["mu_string_bead"]), label="guide"))
     mats["indenter"] = O.materials.append(wrapper.FrictMat(
         young=layout.indenter_kn / (2 * INDENTER_RADIUS), poisson=layout.ks_ratio, density=1.0,
