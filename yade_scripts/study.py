@@ -1,8 +1,10 @@
 """Run a study: a list of cases, each one YADE run, skipping those already done.
 
-    /usr/bin/python3.11 yade_scripts/study.py [--quick] [--force] [--runs DIR] [--only NAME]
+    /usr/bin/python3.11 yade_scripts/study.py [--study NAME] [--quick] [--force] [--runs DIR] [--only NAME]
 
-The default study (issue 4) is the bending cycle at 40 and 90 deg, 50 N.  A
+The default study (issue 4) is the bending cycle at 40 and 90 deg, 50 N;
+fig_s34 (issue 5) is the 40 deg, 50 N beam at bead moduli 0.571 to 100 GPa
+for the cross-check with the rigid-bead model (theory/cross_check.py).  A
 case is skipped when DIR/<case>/run.json says "ok", its config_hash matches
 the configuration it would run now, and curve.csv is there; --force reruns.
 Every case runs in its own process (one YADE scene each); a case that fails
@@ -28,6 +30,16 @@ DEFAULT_STUDY = {
     "bending_a40_50N": ["bead.cone_angle_deg=40", "test.pretension_N=50"],
     "bending_a90_50N": ["bead.cone_angle_deg=90", "test.pretension_N=50"],
 }
+# Fig. S34: bead modulus 0.571 (the resin, Table S1), 5, 20 and 100 GPa.  The travel is 6 mm, not 20:
+# the 0.571 GPa beam at fast resolution stops at 7.6 mm on the 0.05 mm overlap check (issue 3), and the
+# breaking point of the cross-check lies in the first millimetres.
+FIG_S34_MODULI_GPA = (0.571, 5.0, 20.0, 100.0)
+FIG_S34_STUDY = {
+    f"bending_a40_50N_E{e:g}GPa": ["bead.cone_angle_deg=40", "test.pretension_N=50", f"bead.youngs_modulus_GPa={e}",
+                                    "test.max_displacement_mm=6"]
+    for e in FIG_S34_MODULI_GPA
+}
+STUDIES = {"default": DEFAULT_STUDY, "fig_s34": FIG_S34_STUDY}
 
 
 def is_done(out: Path, cfg: dict) -> bool:
@@ -40,13 +52,14 @@ def is_done(out: Path, cfg: dict) -> bool:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--study", choices=sorted(STUDIES), default="default", help="which list of cases")
     ap.add_argument("--quick", action="store_true", help="numerics.resolution = fast")
     ap.add_argument("--force", action="store_true", help="rerun cases that are complete")
     ap.add_argument("--runs", type=Path, default=ROOT / "runs")
     ap.add_argument("--only", action="append", help="run only this case (repeatable)")
     args = ap.parse_args(argv)
     extra = ["numerics.resolution=fast"] if args.quick else []
-    cases = {k: v for k, v in DEFAULT_STUDY.items() if not args.only or k in args.only}
+    cases = {k: v for k, v in STUDIES[args.study].items() if not args.only or k in args.only}
     failed, walls = [], []
     t0 = time.time()
     for n, (name, over) in enumerate(cases.items(), 1):
