@@ -134,3 +134,41 @@ def linear_stiffness(curve: Curve) -> float:
     """Least-squares slope (N/m) of the whole loading branch (tensile, compressive tests)."""
     d, f = curve.branch(True)
     return float(np.polyfit(d, f, 1)[0])
+
+
+@dataclass
+class BreakingPoint:
+    force: float               # N, at the knee
+    displacement: float        # m, at the knee
+    k_before: float            # N/m
+    k_after: float             # N/m
+    breaks: bool               # the stiffness drops to below BREAK_STIFFNESS_RATIO of its initial value
+
+
+BREAK_STIFFNESS_RATIO = 0.5    # chosen: "a dramatic decrease in stiffness" (Text S9), at least a halving
+
+
+def breaking_point(curve: Curve, min_fraction: float = 0.1) -> BreakingPoint:
+    """The knee of the loading branch (Text S9's breaking point): the best continuous
+    two-segment line fit, F = F_b + k1 (d - d_b) before d_b and F_b + k2 (d - d_b) after,
+    with d_b at a sample and each segment holding at least ``min_fraction`` of the
+    points.  Starts where the force first exceeds 2 % of its maximum (before that
+    the indenter has not touched).  ``breaks`` is False when the stiffness does not at
+    least halve: then the curve has no breaking point within its travel."""
+    d, f = curve.branch(True)
+    start = int(np.argmax(f > 0.02 * np.max(f)))
+    d, f = d[start:], f[start:]
+    n = len(d)
+    m = max(3, int(min_fraction * n))
+    if n < 2 * m + 1:
+        raise ConfigError(f"breaking point: {n} loading points after first contact, need at least {2 * m + 1}")
+    best = None
+    for i in range(m, n - m):
+        x = d - d[i]
+        A = np.column_stack([np.ones(n), np.minimum(x, 0.0), np.maximum(x, 0.0)])
+        coef, *_ = np.linalg.lstsq(A, f, rcond=None)
+        sse = float(np.sum((A @ coef - f) ** 2))
+        if best is None or sse < best[0]:
+            best = (sse, i, coef)
+    _, i, (fb, k1, k2) = best
+    return BreakingPoint(float(fb), float(d[i]), float(k1), float(k2), bool(k2 < BREAK_STIFFNESS_RATIO * k1))

@@ -105,3 +105,21 @@ def test_bad_csv_is_refused_in_one_line(tmp_path, cli, mutate, words):
     assert res.returncode == 2
     lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and words in lines[0], res.stderr
+
+
+def test_breaking_point_of_a_bilinear_curve():
+    from ccpj.metrics import breaking_point
+    d = np.linspace(0, 6e-3, 301)
+    f = np.where(d < 2e-3, 1500 * d, 3.0 + 100 * (d - 2e-3))        # 1.5 N/mm to 3 N, then 0.1 N/mm
+    rng = np.random.default_rng(1)
+    c = M.Curve.from_arrays(d, f + rng.normal(0, 0.01, d.size))
+    bp = breaking_point(c)
+    assert bp.breaks and bp.force == pytest.approx(3.0, rel=0.02) and bp.displacement == pytest.approx(2e-3, rel=0.03)
+    assert bp.k_before == pytest.approx(1500, rel=0.03) and bp.k_after == pytest.approx(100, rel=0.1)
+
+
+def test_a_straight_curve_has_no_breaking_point():
+    from ccpj.metrics import breaking_point
+    d = np.linspace(0, 6e-3, 301)
+    c = M.Curve.from_arrays(d, 600 * d)
+    assert not breaking_point(c).breaks
