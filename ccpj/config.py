@@ -92,6 +92,8 @@ SCHEMA: tuple[Param, ...] = (
     Param("test.indenter_speed_mm_s", float, 50.0, "mm/s", "chosen: quasi-static check in issue 3 (halving it must change F(20 mm) < 3 %)",
           "indenter speed; the seed's Instron tests are slower, DEM keeps inertia negligible instead", bounds=_POS),
     Param("test.gravity", bool, True, "-", "Text S1 (beam tested against gravity)", "apply gravity (9.81 m/s2, -z)"),
+    Param("test.unload", bool, True, "-", "Fig. S19 (loops need the unloading branch); false for Fig. S34's loading curves",
+          "unload after loading (false: load only)"),
     # -- numerics ------------------------------------------------------------
     Param("numerics.resolution", str, "default", "-", "issue 2", "probe / facet / string resolution preset", choices=RESOLUTIONS),
     Param("numerics.damping", float, 0.0, "-", "yade-facts.md (damping inflates the loop): 0 by default",

@@ -384,7 +384,8 @@ class BendingTest:
         steps_per_sample = max(1, int(round(ds / v / O.dt)))
         wall0, last_report = time.time(), 0.0
         vtk_next = 0.0
-        for phase, sign in (("loading", 1.0), ("unloading", -1.0)):
+        strokes = (("loading", 1.0), ("unloading", -1.0)) if cfg["test"]["unload"] else (("loading", 1.0),)
+        for phase, sign in strokes:
             while True:
                 d = z0 - ind.state.pos[2]
                 togo = d_max - d if sign > 0 else d

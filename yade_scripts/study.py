@@ -30,13 +30,14 @@ DEFAULT_STUDY = {
     "bending_a40_50N": ["bead.cone_angle_deg=40", "test.pretension_N=50"],
     "bending_a90_50N": ["bead.cone_angle_deg=90", "test.pretension_N=50"],
 }
-# Fig. S34: bead modulus 0.571 (the resin, Table S1), 5, 20 and 100 GPa.  The travel is 6 mm, not 20:
-# the 0.571 GPa beam at fast resolution stops at 7.6 mm on the 0.05 mm overlap check (issue 3), and the
-# breaking point of the cross-check lies in the first millimetres.
+# Fig. S34: bead modulus 0.571 (the resin, Table S1), 5, 20 and 100 GPa, loading only (the cross-check
+# compares loading curves; the unloading of a 0.571 GPa cycle stopped on the 0.05 mm overlap check at
+# 3.5 mm).  6 mm of travel, not 20: the breaking points lie in the first millimetres and the stiff beads'
+# time steps are small (dt ~ 1/sqrt(E)).
 FIG_S34_MODULI_GPA = (0.571, 5.0, 20.0, 100.0)
 FIG_S34_STUDY = {
     f"bending_a40_50N_E{e:g}GPa": ["bead.cone_angle_deg=40", "test.pretension_N=50", f"bead.youngs_modulus_GPa={e}",
-                                    "test.max_displacement_mm=6"]
+                                    "test.max_displacement_mm=6", "test.unload=false"]
     for e in FIG_S34_MODULI_GPA
 }
 STUDIES = {"default": DEFAULT_STUDY, "fig_s34": FIG_S34_STUDY}
