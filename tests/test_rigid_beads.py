@@ -39,8 +39,7 @@ def test_two_point_slide_matches_eq_s15_for_a_vanishing_bore(angle):
     beam = RigidBeadBeam(RigidBeadParams(cone_angle_deg=angle, inner_radius_mm=1e-4, n_beads=2))
     s = beam.shape
     for phi in (1e-3, 0.01, 0.05, 0.1):
-        joints = [JointState(TWO_POINT, phi=phi), JointState()]
-        numeric = beam.d2(phi, joints, joints[0])
+        numeric = beam.d2(phi)
         closed = float(d2_closed_form(s.alpha, s.face_length, phi))
         assert numeric == pytest.approx(closed, rel=2e-3)
 
@@ -185,3 +184,20 @@ def test_cli_refuses_bad_input_in_one_line(tmp_path, args, names):
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and names in lines[0]
     assert not out.exists()
+
+
+def test_two_point_friction_raises_the_breaking_force_and_keeps_the_balance():
+    plain = RigidBeadBeam(RigidBeadParams()).opening_force()[0]
+    no_mu = RigidBeadBeam(RigidBeadParams(two_point_friction=True, friction=0.0)).opening_force()[0]
+    assert no_mu == pytest.approx(plain, rel=1e-9)            # mu = 0: the frictionless model exactly
+    res = solve_beam(RigidBeadParams(two_point_friction=True, max_deflection_mm=0.5))
+    assert res.breaking_force_N > 1.05 * plain
+    # the first imposed travel starts where the frictional mechanism can move
+    assert res.curve[2]["force_N"] == pytest.approx(res.breaking_force_N, rel=1e-3)
+    c = pd.DataFrame(res.curve)
+    assert c["max_bead_force_residual_N"].max() < FORCE_TOL_N
+    assert c["max_bead_moment_residual_Nm"].max() < MOMENT_TOL_NM
+    j = pd.DataFrame(res.joints).query("mode == 'two-point'")
+    # friction at both contacts, at most mu times the normal force
+    assert (j["friction_N"] <= 0.1 * j["N_bottom_N"] * (1 + 1e-9)).all() and (j["friction_N"] > 0).all()
+    assert (j["top_friction_N"] <= 0.1 * j["N_top_N"] * (1 + 1e-9)).all()

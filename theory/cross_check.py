@@ -14,7 +14,10 @@ beams of stiff beads from above; as the bead modulus grows, the DEM curve
 should gain initial stiffness and break at a force that approaches the bound
 from below.  Two model curves are drawn: Table S5's parameters (the seed's
 model) and the DEM beam's own (bore 0.78 mm, friction 0.15, linear string),
-so that a gap between model and DEM is not a difference of inputs.
+so that a gap between model and DEM is not a difference of inputs; and the
+latter with Coulomb friction in two-point contact (not in Text S8), because the
+DEM has friction at every contact and a frictionless rigid model is then no
+bound for it.
 
 Breaking force of a DEM curve: the knee of the best two-segment line fit
 (ccpj.metrics.breaking_point); a curve whose stiffness does not at least halve
@@ -29,6 +32,7 @@ import argparse
 import json
 import math
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -41,6 +45,9 @@ from ccpj import config as C  # noqa: E402
 from ccpj import metrics as M  # noqa: E402
 from ccpj.io import save_figure, write_csv, write_json  # noqa: E402
 from theory.rigid_beads import RigidBeadParams, solve_beam  # noqa: E402
+
+
+LINE_STYLES = ("-", "--", ":")
 
 
 def dem_runs(runs: Path) -> list[dict]:
@@ -68,8 +75,10 @@ def dem_runs(runs: Path) -> list[dict]:
 def model_curves(dem_cfg: dict | None, max_deflection_mm: float) -> list[dict]:
     curves = [("model, Table S5", RigidBeadParams(max_deflection_mm=max_deflection_mm))]
     if dem_cfg is not None:
-        curves.append(("model, DEM beam's parameters",
-                       RigidBeadParams.from_config(dem_cfg, max_deflection_mm=max_deflection_mm)))
+        p = RigidBeadParams.from_config(dem_cfg, max_deflection_mm=max_deflection_mm)
+        curves.append(("model, DEM beam's parameters", p))
+        # the DEM has friction at every contact; Text S8's two-point contact has none
+        curves.append(("model, DEM beam's parameters + two-point friction", replace(p, two_point_friction=True)))
     out = []
     for label, p in curves:
         res = solve_beam(p)
@@ -113,8 +122,9 @@ def figure(dem: list[dict], models: list[dict], tab: pd.DataFrame, path: Path) -
         ax.plot((d - r["toe_m"]) * 1e3, f, color=col, lw=1.6, label=f"DEM, beads {r['E_GPa']:g} GPa")
         row = tab[(tab["source"] == "DEM") & (tab["name"] == r["name"])].iloc[0]
         if row["breaks_within_travel"]:
-            ax.plot(row["knee_travel_mm"], row["breaking_force_N"], "o", color=col, mfc="white", ms=6)
-    for m, ls in zip(models, ("-", "--")):
+            ax.plot(row["knee_travel_mm"], row["breaking_force_N"], "o", color=col, mfc="white", mew=1.5, ms=7,
+                    zorder=5)
+    for m, ls in zip(models, LINE_STYLES):
         ax.plot(m["d_mm"], m["F_N"], color="k", ls=ls, lw=1.4, label=f"rigid-bead {m['label']}")
     xmax = max([t for t in tab["travel_mm"] if math.isfinite(t)] + [1.0])
     ax.set_xlim(-0.02 * xmax, xmax)           # the model's rigid branch is the vertical line at 0
@@ -122,7 +132,7 @@ def figure(dem: list[dict], models: list[dict], tab: pd.DataFrame, path: Path) -
     ax.set_ylabel("force (N)")
     ax.set_title("40 deg beads, 50 N pretension: loading curves (o: DEM breaking point)", fontsize=9)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc="upper left")
+    ax.legend(fontsize=7, loc="lower right")
     # breaking force against bead modulus, with the rigid bound
     d_rows = tab[tab["source"] == "DEM"]
     br = d_rows[d_rows["breaks_within_travel"]]
@@ -131,14 +141,15 @@ def figure(dem: list[dict], models: list[dict], tab: pd.DataFrame, path: Path) -
     if len(nb):
         bx.semilogx(nb["bead_modulus_GPa"], nb["max_force_N"], "^", color="tab:red",
                     label="DEM, no break in travel (largest force)")
-    for m, ls in zip(models, ("-", "--")):
+    for m, ls in zip(models, LINE_STYLES):
         bx.axhline(m["result"].breaking_force_N, color="k", ls=ls, lw=1,
-                   label=f"rigid bound, {m['label'].split(', ')[1]}: {m['result'].breaking_force_N:.2f} N")
+                   label=f"rigid bound, {m['label'].split(', ', 1)[1]}: {m['result'].breaking_force_N:.2f} N")
     bx.set_xlabel("bead Young's modulus (GPa)")
     bx.set_ylabel("breaking force (N)")
-    bx.set_ylim(bottom=0)
+    top = max([m["result"].breaking_force_N for m in models] + list(d_rows["max_force_N"]))
+    bx.set_ylim(0, 1.45 * top)                 # room for the legend above the points
     bx.grid(alpha=0.3, which="both")
-    bx.legend(fontsize=7, loc="lower right")
+    bx.legend(fontsize=7, loc="upper left")
     bx.set_title("Text S9: the DEM should approach the bound from below", fontsize=9)
     save_figure(fig, path)
 

@@ -98,7 +98,12 @@ Choices where Text S8 is ambiguous (written down, not tuned)
   Eq. S15 is the law-of-sines result above.  Eq. S18 as printed,
   phi = 2 theta - arcsin(...), does not invert Eq. S15; we use the inverse.
 - Surface and two-point contacts are frictionless (the text gives only normal
-  forces there); friction acts in one-point contact, as in the text.
+  forces there); friction acts in one-point contact, as in the text.  With
+  --two-point-friction (not in the text), both contacts of a two-point joint
+  also carry mu N against the slip of its opening, and a flush joint holds
+  until that frictional mechanism can move (instead of the frictionless
+  face-end limit).  The slip direction is that of opening, so this variant is
+  for loading: a joint that closes during a snap-back keeps the opening sign.
 - The load acts along -y at a point fixed on the tip bead's top generator,
   7.5 mm behind the front edge of its outer cylinder (Text S10); deflection is
   that point's downward travel (the DEM's indenter travel).
@@ -154,6 +159,7 @@ class RigidBeadParams:
     string_modulus_GPa: float = 4.08    # linear law only: Ogden tangent at 50 N (ccpj.string_law)
     max_deflection_mm: float = 20.0     # Text S1: 20 mm bending
     max_force_N: float = 0.0            # 0: 5 x the breaking force
+    two_point_friction: bool = False    # Text S8: two-point contact is frictionless; True: mu N against the slip
 
     def validate(self) -> "RigidBeadParams":
         def need(ok, opt, v, allowed):
@@ -465,6 +471,7 @@ class RigidBeadBeam:
         pts, _ = self.string.path(assemble(s, np.zeros(self.n), np.zeros(self.n)), self.n)
         self.string.length_ref = float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1)))
         self.y_ref = float(assemble(s, np.zeros(self.n), np.zeros(self.n)).to_global(self.n, self.load_local)[1])
+        self._d2_cache: dict = {}
         self.moment_scale = params.pretension_N * s.R
         self.force_scale = params.pretension_N
 
@@ -532,13 +539,19 @@ class RigidBeadBeam:
             delta = (M - m0) / m1 if m1 else math.inf                                # Eq. S12
             _, xt, xb = moment(delta)
             over = abs(delta) - Lf / 2
+            info = {"N_top_N": Nt, "N_bottom_N": Nb, "friction_N": 0.0, "shift_mm": delta * 1e3,
+                    "x_top": xt, "x_bottom": xb}
             viol = None
             if min(Nt, Nb) < 0:
                 viol = (-min(Nt, Nb) / self.force_scale, "a face force turned negative")
+            elif self.frictional_two_point:
+                # friction on the faces holds the joint beyond the frictionless face-end limit: it opens
+                # when the two-point mechanism, friction against its slip, can move (margin < 0)
+                info["two_point_margin"] = self._two_point_margin(pose, j, req)
+                if info["two_point_margin"] < 0:
+                    viol = (-info["two_point_margin"], "the frictional two-point mechanism can move")
             elif over > 0:
                 viol = (over / Lf, "the forces left the faces")
-            info = {"N_top_N": Nt, "N_bottom_N": Nb, "friction_N": 0.0, "shift_mm": delta * 1e3,
-                    "x_top": xt, "x_bottom": xb}
             return [(xt, Nt * nt), (xb, Nb * nb)], info, [], viol
 
         xb, nb, tb = bottom_contact(s, pose, j, jt.d)
@@ -549,16 +562,18 @@ class RigidBeadBeam:
                         "x_top": None, "x_bottom": xb}
                 return [], info, [1e3], (1.0, "the top contact left the faces")
             gap, xt, nt = min(gaps, key=lambda g: g[0])
-            N1, N2 = np.linalg.solve(np.column_stack([nb, nt]), F)                   # Eqs. S13-S14
-            res = [(cross(xb, N1 * nb) + cross(xt, N2 * nt) - M) / self.moment_scale]
+            db, dt = self._with_friction(pose, j, jt.phi, xb, nb), self._with_friction(pose, j, jt.phi, xt, nt)
+            N1, N2 = np.linalg.solve(np.column_stack([db, dt]), F)                   # Eqs. S13-S14
+            res = [(cross(xb, N1 * db) + cross(xt, N2 * dt) - M) / self.moment_scale]
             viol = None
             if jt.phi < 0:
                 viol = (-jt.phi, "rotation turned negative")
             elif N2 < 0:
                 viol = (-N2 / self.force_scale, "the top force turned negative")
-            info = {"N_top_N": N2, "N_bottom_N": N1, "friction_N": 0.0, "top_gap_mm": gap * 1e3,
+            info = {"N_top_N": N2, "N_bottom_N": N1, "friction_N": float(np.linalg.norm(N1 * (db - nb))),
+                    "top_friction_N": float(np.linalg.norm(N2 * (dt - nt))), "top_gap_mm": gap * 1e3,
                     "x_top": xt, "x_bottom": xb}
-            return [(xb, N1 * nb), (xt, N2 * nt)], info, res, viol
+            return [(xb, N1 * db), (xt, N2 * dt)], info, res, viol
 
         # one-point: normal force and friction at the bottom contact (Eqs. S16-S17)
         N, Ff = np.linalg.solve(np.column_stack([nb, tb]), F)
@@ -602,27 +617,70 @@ class RigidBeadBeam:
                 out[j].d = float(v) * 1e-3           # solver works in mm for the slide
         for jt in out:
             if jt.mode == TWO_POINT:
-                jt.d = self.d2(jt.phi, out, jt)
+                jt.d = self.d2(jt.phi)
         return out
 
-    def d2(self, phi: float, joints, jt) -> float:
-        """Slide at which the top gap of this joint closes at rotation phi (two-point contact).
+    def d2(self, phi: float) -> float:
+        """Slide at which the top gap of a joint closes at rotation phi (two-point contact).
 
-        Only the relative pose of the two beads matters, so the pair is assembled alone."""
-        j = next(i for i, x in enumerate(joints) if x is jt)
+        Only the relative pose of the two beads matters (every bead has the same
+        shape), so a pair is assembled alone."""
         s = self.shape
         if phi <= 0:
             return 0.0
+        if phi in self._d2_cache:
+            return self._d2_cache[phi]
 
         def gap(d):
-            return min_top_gap(s, assemble(s, np.array([0.0] * j + [phi]), np.array([0.0] * j + [d])), j)
+            return min_top_gap(s, assemble(s, np.array([phi]), np.array([d])), 0)
         # below the 45 deg threshold the top closes at d = 0 and opens as bead j+1 rides up (d < 0);
         # above it, the top is open at d = 0 and closes as bead j+1 slides out (d > 0)
         end = (-0.9 if s.opens_two_point else 0.9) * s.face_length
         g0, g1 = gap(0.0), gap(end)
         if g0 * g1 > 0:
-            return 0.0 if abs(g0) < abs(g1) else end
-        return brentq(gap, 0.0, end, xtol=1e-13)
+            d = 0.0 if abs(g0) < abs(g1) else end
+        else:
+            d = brentq(gap, 0.0, end, xtol=1e-13)
+        if len(self._d2_cache) > 100_000:
+            self._d2_cache.clear()
+        self._d2_cache[phi] = d
+        return d
+
+    @property
+    def frictional_two_point(self) -> bool:
+        return self.params.two_point_friction and self.params.friction > 0
+
+    def _two_point_margin(self, pose: Pose, j: int, req: np.ndarray) -> float:
+        """Moment residual (scaled) of joint j in two-point contact at phi -> 0+ under the load
+        it carries flush: > 0 while the contacts hold more moment than the load asks."""
+        c, sn = math.cos(pose.psi[j]), math.sin(pose.psi[j])
+        F_local = np.array([c * req[0] + sn * req[1], -sn * req[0] + c * req[1]])
+        M_local = req[2] - cross(pose.p[j], req[:2])             # about bead j's apex, in its frame
+        phi = 1e-9
+        pair = assemble(self.shape, np.array([phi]), np.array([self.d2(phi)]))
+        _, _, res, _ = self._joint(pair, 0, JointState(TWO_POINT, phi=phi, d=self.d2(phi)),
+                                   np.array([F_local[0], F_local[1], M_local]))
+        return float(res[0])
+
+    def _opening_slip(self, pose: Pose, j: int, phi: float, x: np.ndarray) -> np.ndarray:
+        """Global direction in which bead j+1's material at x slips over bead j as joint j
+        opens further in two-point contact (phi up, the slide following d2)."""
+        s, h = self.shape, 1e-7
+        u = rot(pose.psi[j + 1]).T @ (x - pose.p[j + 1])
+        q0 = assemble(s, np.array([phi]), np.array([self.d2(phi)])).to_global(1, u)
+        q1 = assemble(s, np.array([phi + h]), np.array([self.d2(phi + h)])).to_global(1, u)
+        return pose.vec(j, q1 - q0)
+
+    def _with_friction(self, pose: Pose, j: int, phi: float, x: np.ndarray, n: np.ndarray) -> np.ndarray:
+        """Direction of a contact force of unit normal part on bead j+1: n, plus friction mu
+        against the opening slip when two_point_friction is on."""
+        mu = self.params.friction
+        if not self.params.two_point_friction or mu == 0:
+            return n
+        v = self._opening_slip(pose, j, max(phi, 0.0), x)
+        vt = v - (v @ n) * n
+        norm = float(np.linalg.norm(vt))
+        return n - mu * vt / norm if norm > 0 else n
 
     def deflection(self, ev: Evaluation) -> float:
         """Downward travel of the load point from the flush beam, m."""
@@ -726,8 +784,10 @@ class RigidBeadBeam:
         Lf = self.shape.face_length
         for j in range(self.n):
             a, b = ev0.info[j], ev1.info[j]
-            for key, limit in (("shift_mm", Lf / 2 * 1e3), ("shift_mm", -Lf / 2 * 1e3),
-                               ("N_top_N", 0.0), ("N_bottom_N", 0.0)):
+            limits = [("N_top_N", 0.0), ("N_bottom_N", 0.0)]
+            limits += ([("two_point_margin", 0.0)] if self.frictional_two_point
+                       else [("shift_mm", Lf / 2 * 1e3), ("shift_mm", -Lf / 2 * 1e3)])
+            for key, limit in limits:
                 slope = (b[key] - a[key]) / P1
                 if slope and (limit - a[key]) / slope > 0:
                     best = min(best, ((limit - a[key]) / slope, j))
@@ -797,7 +857,7 @@ def solve_beam(params: RigidBeadParams, deflection_step_mm: float = 0.05, progre
             rows.append({"step": curve[-1]["step"], "force_N": P, "deflection_mm": defl, "joint": j, "mode": jt.mode,
                          "phi_deg": math.degrees(jt.phi), "slide_mm": jt.d * 1e3, "sliding": bool(jt.slide_sign),
                          "N_top_N": inf["N_top_N"], "N_bottom_N": inf["N_bottom_N"], "friction_N": inf["friction_N"],
-                         "x_bottom_mm": xb[0] * 1e3, "y_bottom_mm": xb[1] * 1e3,
+                         "top_friction_N": inf.get("top_friction_N", 0.0), "x_bottom_mm": xb[0] * 1e3, "y_bottom_mm": xb[1] * 1e3,
                          "x_top_mm": np.nan if xt is None else xt[0] * 1e3,
                          "y_top_mm": np.nan if xt is None else xt[1] * 1e3})
         return defl
@@ -1012,11 +1072,13 @@ def main(argv=None) -> int:
     ap.add_argument("--string-modulus-GPa", type=float, default=d.string_modulus_GPa, help="linear law only")
     ap.add_argument("--max-deflection-mm", type=float, default=d.max_deflection_mm)
     ap.add_argument("--max-force-N", type=float, default=d.max_force_N, help="0: 5 x the breaking force")
+    ap.add_argument("--two-point-friction", action="store_true",
+                    help="Coulomb friction at both contacts of an opening two-point joint (not in Text S8)")
     a = ap.parse_args(argv)
     params = RigidBeadParams(a.cone_angle, a.pretension_N, a.outer_radius_mm, a.inner_radius_mm, a.bead_length_mm,
                              a.friction, a.density_kg_m3, a.n_beads, a.load_offset_mm, not a.no_gravity,
                              a.string_law, a.string_length_mm, a.string_diameter_mm, a.string_modulus_GPa,
-                             a.max_deflection_mm, a.max_force_N).validate()
+                             a.max_deflection_mm, a.max_force_N, a.two_point_friction).validate()
 
     def progress(P, defl, joints):
         modes = "".join({SURFACE: "s", TWO_POINT: "2", ONE_POINT: "1"}[jt.mode] for jt in joints)
