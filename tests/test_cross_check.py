@@ -44,7 +44,7 @@ def test_cross_check_tables_the_breaking_forces(tmp_path):
     model = tab[tab["source"] == "model, Table S5"].iloc[0]
     assert model["breaking_force_N"] == pytest.approx(3.028, rel=1e-3)
     s = json.loads((out / "summary.json").read_text())
-    assert s["dem_below_bound"] is True and s["dem_breaking_force_rises_with_modulus"] is True
+    assert s["dem_below_bound"]["model, Table S5"] is True and s["dem_breaking_force_rises_with_modulus"] is True
     assert (out / "fig_s34.png").stat().st_size > 0
     assert {"source", "bead_modulus_GPa", "deflection_mm", "force_N"} <= set(pd.read_csv(out / "curves.csv").columns)
 

@@ -108,6 +108,10 @@ def table(dem: list[dict], models: list[dict]) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def _short(label: str) -> str:
+    return label.split(", ", 1)[1].replace("DEM beam's parameters", "DEM params").replace("two-point friction", "friction")
+
+
 def figure(dem: list[dict], models: list[dict], tab: pd.DataFrame, path: Path) -> None:
     import matplotlib
     matplotlib.use("Agg")
@@ -143,7 +147,7 @@ def figure(dem: list[dict], models: list[dict], tab: pd.DataFrame, path: Path) -
                     label="DEM, no break in travel (largest force)")
     for m, ls in zip(models, LINE_STYLES):
         bx.axhline(m["result"].breaking_force_N, color="k", ls=ls, lw=1,
-                   label=f"rigid bound, {m['label'].split(', ', 1)[1]}: {m['result'].breaking_force_N:.2f} N")
+                   label=f"rigid bound, {_short(m['label'])}: {m['result'].breaking_force_N:.2f} N")
     bx.set_xlabel("bead Young's modulus (GPa)")
     bx.set_ylabel("breaking force (N)")
     top = max([m["result"].breaking_force_N for m in models] + list(d_rows["max_force_N"]))
@@ -180,12 +184,12 @@ def main(argv=None) -> int:
     write_csv(a.out / "curves.csv", pd.concat(long, ignore_index=True))
     figure(dem, models, tab, a.out / "fig_s34.png")
     d_rows = tab[tab["source"] == "DEM"]
-    bound = models[0]["result"].breaking_force_N
     broken = d_rows[d_rows["breaks_within_travel"]]
     write_json(a.out / "summary.json", {
         "rigid_breaking_force_N": {m["label"]: m["result"].breaking_force_N for m in models},
         "dem": d_rows.drop(columns=["source"]).to_dict(orient="records"),
-        "dem_below_bound": bool((broken["breaking_force_N"] <= bound).all()) if len(broken) else None,
+        "dem_below_bound": {m["label"]: bool((broken["breaking_force_N"] <= m["result"].breaking_force_N).all())
+                            for m in models} if len(broken) else None,
         "dem_breaking_force_rises_with_modulus": bool(np.all(np.diff(broken["breaking_force_N"]) > 0))
         if len(broken) > 1 else None,
         "breaking_force_definition": "DEM: knee of a two-segment fit where the stiffness at least halves "

@@ -1075,10 +1075,13 @@ def main(argv=None) -> int:
     ap.add_argument("--two-point-friction", action="store_true",
                     help="Coulomb friction at both contacts of an opening two-point joint (not in Text S8)")
     a = ap.parse_args(argv)
-    params = RigidBeadParams(a.cone_angle, a.pretension_N, a.outer_radius_mm, a.inner_radius_mm, a.bead_length_mm,
-                             a.friction, a.density_kg_m3, a.n_beads, a.load_offset_mm, not a.no_gravity,
-                             a.string_law, a.string_length_mm, a.string_diameter_mm, a.string_modulus_GPa,
-                             a.max_deflection_mm, a.max_force_N, a.two_point_friction).validate()
+    params = RigidBeadParams(
+        cone_angle_deg=a.cone_angle, pretension_N=a.pretension_N, outer_radius_mm=a.outer_radius_mm,
+        inner_radius_mm=a.inner_radius_mm, bead_length_mm=a.bead_length_mm, friction=a.friction,
+        density_kg_m3=a.density_kg_m3, n_beads=a.n_beads, load_offset_mm=a.load_offset_mm, gravity=not a.no_gravity,
+        string_law=a.string_law, string_length_mm=a.string_length_mm, string_diameter_mm=a.string_diameter_mm,
+        string_modulus_GPa=a.string_modulus_GPa, max_deflection_mm=a.max_deflection_mm, max_force_N=a.max_force_N,
+        two_point_friction=a.two_point_friction).validate()
 
     def progress(P, defl, joints):
         modes = "".join({SURFACE: "s", TWO_POINT: "2", ONE_POINT: "1"}[jt.mode] for jt in joints)
