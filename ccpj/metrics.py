@@ -148,6 +148,14 @@ class BreakingPoint:
 BREAK_STIFFNESS_RATIO = 0.5    # chosen: "a dramatic decrease in stiffness" (Text S9), at least a halving
 
 
+FIRST_CONTACT_FRACTION = 0.02  # chosen: below 2 % of the largest force the indenter has not touched
+
+
+def first_contact_index(force: np.ndarray) -> int:
+    """Index of the first loading sample whose force exceeds FIRST_CONTACT_FRACTION of the largest."""
+    return int(np.argmax(force > FIRST_CONTACT_FRACTION * np.max(force)))
+
+
 def breaking_point(curve: Curve, min_fraction: float = 0.1) -> BreakingPoint:
     """The knee of the loading branch (Text S9's breaking point): the best continuous
     two-segment line fit, F = F_b + k1 (d - d_b) before d_b and F_b + k2 (d - d_b) after,
@@ -156,7 +164,7 @@ def breaking_point(curve: Curve, min_fraction: float = 0.1) -> BreakingPoint:
     the indenter has not touched).  ``breaks`` is False when the stiffness does not at
     least halve: then the curve has no breaking point within its travel."""
     d, f = curve.branch(True)
-    start = int(np.argmax(f > 0.02 * np.max(f)))
+    start = first_contact_index(f)
     d, f = d[start:], f[start:]
     n = len(d)
     m = max(3, int(min_fraction * n))

@@ -24,7 +24,7 @@ Breaking force of a DEM curve: the knee of the best two-segment line fit
 has no breaking point within its travel (reported as such, with its largest
 force).  Of the model: the load at which its first joint opens.  DEM travel
 is counted from first contact of the indenter (the force exceeds 2 % of its
-maximum), as an Instron toe compensation would.
+maximum, ccpj.metrics.first_contact_index), as an Instron toe compensation would.
 """
 from __future__ import annotations
 
@@ -66,9 +66,9 @@ def dem_runs(runs: Path) -> list[dict]:
         curve = M.Curve.from_arrays(load["displacement_mm"] * 1e-3, load["force_N"], load["phase"],
                                     what=str(rj.parent / "curve.csv"))
         d, f = curve.branch(True)
-        toe = float(d[int(np.argmax(f > 0.02 * np.max(f)))])
+        toe = float(d[M.first_contact_index(f)])
         out.append({"name": rj.parent.name, "cfg": cfg, "curve": curve, "toe_m": toe,
-                    "E_GPa": cfg["bead"]["youngs_modulus_GPa"]})
+                    "d_mm": (d - toe) * 1e3, "F_N": f, "E_GPa": cfg["bead"]["youngs_modulus_GPa"]})
     return sorted(out, key=lambda r: r["E_GPa"])
 
 
@@ -92,12 +92,11 @@ def table(dem: list[dict], models: list[dict]) -> pd.DataFrame:
     rows = []
     for r in dem:
         bp = M.breaking_point(r["curve"])
-        d, f = r["curve"].branch(True)
         rows.append({"source": "DEM", "name": r["name"], "bead_modulus_GPa": r["E_GPa"],
                      "breaking_force_N": bp.force if bp.breaks else math.nan,
                      "breaks_within_travel": bp.breaks, "knee_travel_mm": (bp.displacement - r["toe_m"]) * 1e3,
                      "k_before_N_per_mm": bp.k_before * 1e-3, "k_after_N_per_mm": bp.k_after * 1e-3,
-                     "max_force_N": float(np.max(f)), "travel_mm": float(d[-1] - r["toe_m"]) * 1e3})
+                     "max_force_N": float(np.max(r["F_N"])), "travel_mm": float(r["d_mm"][-1])})
     for m in models:
         res = m["result"]
         rows.append({"source": m["label"], "name": "rigid beads", "bead_modulus_GPa": math.inf,
@@ -121,9 +120,8 @@ def figure(dem: list[dict], models: list[dict], tab: pd.DataFrame, path: Path) -
     logs = [math.log10(r["E_GPa"]) for r in dem]
     lo, hi = (min(logs), max(logs)) if logs else (0, 1)
     for r in dem:
-        d, f = r["curve"].branch(True)
         col = cmap(0.85 * (math.log10(r["E_GPa"]) - lo) / max(hi - lo, 1e-9))
-        ax.plot((d - r["toe_m"]) * 1e3, f, color=col, lw=1.6, label=f"DEM, beads {r['E_GPa']:g} GPa")
+        ax.plot(r["d_mm"], r["F_N"], color=col, lw=1.6, label=f"DEM, beads {r['E_GPa']:g} GPa")
         row = tab[(tab["source"] == "DEM") & (tab["name"] == r["name"])].iloc[0]
         if row["breaks_within_travel"]:
             ax.plot(row["knee_travel_mm"], row["breaking_force_N"], "o", color=col, mfc="white", mew=1.5, ms=7,
@@ -171,14 +169,13 @@ def main(argv=None) -> int:
     dem = dem_runs(a.runs)
     if not dem:
         raise C.ConfigError(f"--runs = {a.runs}: no completed DEM run (run.json status ok with curve.csv)")
-    travel = a.max_deflection_mm or max(float(r["curve"].branch(True)[0][-1] - r["toe_m"]) * 1e3 for r in dem)
+    travel = a.max_deflection_mm or max(float(r["d_mm"][-1]) for r in dem)
     models = model_curves(dem[0]["cfg"], travel)
     tab = table(dem, models)
     a.out.mkdir(parents=True, exist_ok=True)
     write_csv(a.out / "breaking_forces.csv", tab)
     long = [pd.DataFrame({"source": "DEM", "bead_modulus_GPa": r["E_GPa"],
-                          "deflection_mm": (r["curve"].branch(True)[0] - r["toe_m"]) * 1e3,
-                          "force_N": r["curve"].branch(True)[1]}) for r in dem]
+                          "deflection_mm": r["d_mm"], "force_N": r["F_N"]}) for r in dem]
     long += [pd.DataFrame({"source": m["label"], "bead_modulus_GPa": math.inf, "deflection_mm": m["d_mm"],
                            "force_N": m["F_N"]}) for m in models]
     write_csv(a.out / "curves.csv", pd.concat(long, ignore_index=True))

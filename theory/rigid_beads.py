@@ -690,13 +690,13 @@ class RigidBeadBeam:
               max_switches: int = 60):
         """Converged equilibrium from the given joint states; (joints, P, evaluation) or None.
 
-        Force control (deflection and hold None): the load is P.  Displacement
-        control: the load is an unknown too (P its first guess) and the load
-        point's travel must equal ``deflection`` (m); this follows the curve where
-        the force drops.  Rotation control (hold = j): joint j keeps its rotation
-        and the load is the unknown; this passes snap-backs in deflection."""
+        The load is an unknown (P its first guess), fixed by one more condition:
+        displacement control (``deflection``, m), the load point's travel, which
+        follows the curve where the force drops; or rotation control (hold = j),
+        joint j keeps its rotation, which passes snap-backs in deflection."""
+        if (deflection is None) == (hold is None):
+            raise ValueError("solve: give exactly one of deflection and hold")
         joints = [replace(jt) for jt in joints]
-        load_unknown = deflection is not None or hold is not None
         seen = set()
         for _ in range(max_switches):
             idx = [x for x in self._unknowns(joints) if x != (hold, "phi")]
@@ -704,40 +704,35 @@ class RigidBeadBeam:
                 return None                      # the held joint closed
             if deflection is not None and not idx:
                 return None                      # a flush beam cannot deflect: open a joint first
-            if idx or hold is not None:
-                z0 = [getattr(joints[j], w) * (1e3 if w == "d" else 1.0) for j, w in idx]
-                if load_unknown:
-                    z0.append(P / self.force_scale)
+            z0 = [getattr(joints[j], w) * (1e3 if w == "d" else 1.0) for j, w in idx] + [P / self.force_scale]
 
-                def fun(z):
-                    load = z[-1] * self.force_scale if load_unknown else P
-                    ev = self.evaluate(load, self._with(joints, idx, z[:len(idx)]))
-                    r = [np.asarray(x, dtype=float) for x in ev.residual if x]
-                    if deflection is not None:   # in mm, like the slides
-                        r.append(np.array([(self.deflection(ev) - deflection) * 1e3]))
-                    return np.concatenate(r)
-                sol = root(fun, z0, method="hybr", options={"xtol": 1e-12})
-                if not sol.success or np.max(np.abs(sol.fun)) > 1e-8:
-                    # hybr stalls where a joint has only just opened (a nearly singular Jacobian)
-                    sol = root(fun, sol.x if np.all(np.isfinite(sol.x)) else z0, method="lm",
-                               options={"xtol": 1e-14, "ftol": 1e-14})
-                if np.max(np.abs(sol.fun)) > 1e-8:
-                    # no sliding equilibrium: the joint slides on until its top faces meet
-                    sliding = [j for j, jt in enumerate(joints) if jt.mode == ONE_POINT and jt.slide_sign]
-                    key = ("slid into two-point", tuple((jt.mode, jt.slide_sign) for jt in joints))
-                    if not sliding or key in seen:
-                        return None
-                    seen.add(key)
-                    for j in sliding:
-                        joints[j] = JointState(TWO_POINT, phi=joints[j].phi, d=joints[j].d,
-                                               via="one-point: no sliding equilibrium, slid until the top met")
-                    continue
-                joints = self._with(joints, idx, sol.x[:len(idx)])
-                if load_unknown:
-                    P = float(sol.x[-1] * self.force_scale)
+            def fun(z):
+                ev = self.evaluate(z[-1] * self.force_scale, self._with(joints, idx, z[:len(idx)]))
+                r = [np.asarray(x, dtype=float) for x in ev.residual if x]
+                if deflection is not None:   # in mm, like the slides
+                    r.append(np.array([(self.deflection(ev) - deflection) * 1e3]))
+                return np.concatenate(r)
+            sol = root(fun, z0, method="hybr", options={"xtol": 1e-12})
+            if not sol.success or np.max(np.abs(sol.fun)) > 1e-8:
+                # hybr stalls where a joint has only just opened (a nearly singular Jacobian)
+                sol = root(fun, sol.x if np.all(np.isfinite(sol.x)) else z0, method="lm",
+                           options={"xtol": 1e-14, "ftol": 1e-14})
+            if np.max(np.abs(sol.fun)) > 1e-8:
+                # no sliding equilibrium: the joint slides on until its top faces meet
+                sliding = [j for j, jt in enumerate(joints) if jt.mode == ONE_POINT and jt.slide_sign]
+                key = ("slid into two-point", tuple((jt.mode, jt.slide_sign) for jt in joints))
+                if not sliding or key in seen:
+                    return None
+                seen.add(key)
+                for j in sliding:
+                    joints[j] = JointState(TWO_POINT, phi=joints[j].phi, d=joints[j].d,
+                                           via="one-point: no sliding equilibrium, slid until the top met")
+                continue
+            joints = self._with(joints, idx, sol.x[:len(idx)])
+            P = float(sol.x[-1] * self.force_scale)
             ev = self.evaluate(P, joints)
             bad = [(v[0], j, v[1]) for j, v in enumerate(ev.violation) if v]
-            if load_unknown and P < 0:
+            if P < 0:
                 return None                      # the load would have to pull the tip up
             if not bad:
                 return joints, P, ev
