@@ -4,17 +4,20 @@
 #   ./run_all.sh            default resolution
 #   ./run_all.sh --quick    fast resolution (minutes)
 #   ./run_all.sh --force    rerun cases whose outputs are complete
+#   ./run_all.sh --screenshot   also render reports/index.png with headless Chromium
+#                               (installs Debian's chromium if it is missing)
 set -uo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 cd "$here"
 "$here/install_deps.sh" || exit 1
 PY=/usr/bin/python3.11
-quick=""; force=""
+quick=""; force=""; screenshot=""
 for a in "$@"; do
   case "$a" in
     --quick) quick="--quick" ;;
     --force) force="--force" ;;
-    *) echo "run_all.sh: unknown option '$a' (allowed: --quick, --force)" >&2; exit 2 ;;
+    --screenshot) screenshot=1 ;;
+    *) echo "run_all.sh: unknown option '$a' (allowed: --quick, --force, --screenshot)" >&2; exit 2 ;;
   esac
 done
 runs="runs"; [[ -n "$quick" ]] && runs="runs/quick"
@@ -36,6 +39,15 @@ if [[ ${#ok_runs[@]} -gt 0 ]]; then $PY postprocess/metrics.py "${ok_runs[@]}" |
 
 echo "== report"
 $PY postprocess/report.py --runs "$runs" --out reports || exit 1
+if [[ -n "$screenshot" ]]; then
+  echo "== screenshot (reports/index.png)"
+  "$here/install_deps.sh" --with-chromium || exit 1
+  # the page as a user sees it; no profile, no network, no GPU
+  chromium --headless --no-sandbox --disable-gpu --no-first-run --disable-background-networking \
+    --disable-component-update --disable-sync --hide-scrollbars --window-size=1280,4000 \
+    --user-data-dir="$(mktemp -d)" --screenshot="$here/reports/index.png" "file://$here/reports/index.html" \
+    >/dev/null 2>&1 || { echo "run_all.sh: chromium could not render reports/index.html" >&2; exit 1; }
+fi
 if [[ $study_rc -ne 0 || $metrics_rc -ne 0 ]]; then
   echo "run_all.sh: some runs failed; see reports/index.html" >&2
   exit 1

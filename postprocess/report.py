@@ -120,20 +120,21 @@ def figure_energy(run, out: Path) -> str | None:
 
 
 def table_s2(runs) -> pd.DataFrame:
+    """One row per quantity of Table S2 and 40 deg / 50 N run; a run that failed or has no
+    metrics keeps its rows, with this_model empty, so the gap shows instead of vanishing."""
     rows = []
     for r in runs:
-        cfg, m = r["record"].get("config"), r["metrics"]
-        if not cfg or not m or cfg["bead"]["cone_angle_deg"] != 40 or cfg["test"]["pretension_N"] != 50:
+        cfg, m = r["record"].get("config"), r["metrics"] or {}
+        if not cfg or cfg["bead"]["cone_angle_deg"] != 40 or cfg["test"]["pretension_N"] != 50:
             continue
         mu = cfg["friction"]["bead_bead"]
         for key, ref in TABLE_S2.items():
-            if key not in m:
-                continue
             fe = ref["fe"].get(round(mu, 2))
-            rows.append({"run": r["name"], "quantity": key, "bead_bead_friction": mu,
-                         "experiment": ref["experiment"], "seed_FE": fe, "this_model": m[key],
-                         "discrepancy_vs_experiment_pct": 100 * (m[key] - ref["experiment"]) / ref["experiment"],
-                         "discrepancy_vs_seed_FE_pct": 100 * (m[key] - fe) / fe if fe else float("nan")})
+            value = m.get(key, float("nan"))
+            rows.append({"run": r["name"], "status": r["record"].get("status"), "quantity": key,
+                         "bead_bead_friction": mu, "experiment": ref["experiment"], "seed_FE": fe, "this_model": value,
+                         "discrepancy_vs_experiment_pct": 100 * (value - ref["experiment"]) / ref["experiment"],
+                         "discrepancy_vs_seed_FE_pct": 100 * (value - fe) / fe if fe else float("nan")})
     return pd.DataFrame(rows)
 
 
@@ -157,7 +158,10 @@ def summary(runs) -> pd.DataFrame:
 
 
 def _table_html(df: pd.DataFrame) -> str:
-    return df.to_html(index=False, float_format=lambda x: f"{x:.4g}", na_rep="-", border=0, classes="t")
+    # wide tables scroll inside their box instead of running off the page
+    return "<div class='wide'>" + df.to_html(index=False, float_format=lambda x: f"{x:.4g}", na_rep="-",
+                                             border=0, classes="t") + "</div>"
+
 
 
 def write_report(runs, out: Path) -> Path:
@@ -170,7 +174,7 @@ def write_report(runs, out: Path) -> Path:
     parts = ["<!doctype html><meta charset='utf-8'><title>CCPJ-DEM report</title>",
              "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}"
              "table.t{border-collapse:collapse;font-size:13px}table.t td,table.t th{padding:3px 8px;border-bottom:1px solid #ddd}"
-             ".fail{color:#b00}img{max-width:100%;border:1px solid #eee;margin:6px 0}pre{background:#f6f6f6;padding:8px;font-size:12px;overflow:auto}</style>",
+             ".wide{overflow-x:auto}.fail{color:#b00}img{max-width:100%;border:1px solid #eee;margin:6px 0}pre{background:#f6f6f6;padding:8px;font-size:12px;overflow:auto}</style>",
              "<h1>CCPJ-DEM study report</h1>"]
     failed = summ[summ["status"] != "ok"] if len(summ) else summ
     if len(failed):
@@ -185,9 +189,10 @@ def write_report(runs, out: Path) -> Path:
     parts.append("<h2>Resolved configurations and versions</h2>")
     for r in runs:
         rec = r["record"]
-        parts.append(f"<h3>{html.escape(r['name'])}</h3><p>YADE {html.escape(str(rec.get('yade_version')))}, "
-                     f"commit {html.escape(str(rec.get('git_commit', ''))[:12])}, config hash {rec.get('config_hash')}</p>"
-                     f"<pre>{html.escape(C.to_toml(rec['config']) if 'config' in rec else '')}</pre>")
+        # folded: a page of TOML per run would bury the figures
+        parts.append(f"<details><summary><b>{html.escape(r['name'])}</b>: YADE {html.escape(str(rec.get('yade_version')))}, "
+                     f"commit {html.escape(str(rec.get('git_commit', ''))[:12])}, config hash {rec.get('config_hash')}</summary>"
+                     f"<pre>{html.escape(C.to_toml(rec['config']) if 'config' in rec else '')}</pre></details>")
     target = out / "index.html"
     write_text(target, "\n".join(parts))
     return target

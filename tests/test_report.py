@@ -54,3 +54,13 @@ def test_study_skips_a_complete_case_with_the_same_configuration(tmp_path):
     assert is_done(d, cfg)
     assert not is_done(d, C.load(overrides=["bead.cone_angle_deg=40", "test.pretension_N=70"]))
     assert not is_done(fake_run(tmp_path, "f", 40, status="failed"), cfg)
+
+
+def test_table_s2_keeps_a_failed_40_deg_run_with_no_model_value(tmp_path, cli):
+    runs = tmp_path / "runs"
+    fake_run(runs, "bending_a40_50N", 40, status="failed")
+    res = cli("postprocess/report.py", "--runs", runs, "--out", tmp_path / "rep")
+    assert res.returncode == 0, res.stderr
+    s2 = pd.read_csv(tmp_path / "rep" / "table_s2.csv")
+    assert len(s2) == 2 and (s2["status"] == "failed").all() and s2["this_model"].isna().all()
+    assert "Table S2" in (tmp_path / "rep" / "index.html").read_text()

@@ -62,6 +62,7 @@ class Beam:
     layout: BeadLayout
     bead_ids: list = field(default_factory=list)          # clump ids, base first
     probe_ids: list = field(default_factory=list)         # all probe member ids
+    probe_where: dict = field(default_factory=dict)       # probe id -> (joint, role, azimuth deg; 90 = top)
     bead_mass: float = 0.0
     bead_inertia: tuple = (0.0, 0.0)                      # (axial, transverse)
     centroid_x: float = 0.0                               # in the bead frame
@@ -188,6 +189,7 @@ def build_beam(cfg: dict) -> Beam:
             for tri in layout.outer_facets:
                 bodies.append(_member(utils.facet([V3(*(v + shift)) for v in tri], material=mats["facet"]), INDENT))
         first_probe = len(bodies)
+        where = []
         for p in layout.probes:
             if k == n - 1 and p.role != "female_rim_edge":
                 continue        # the tip bead has no next bead to press on
@@ -196,11 +198,15 @@ def build_beam(cfg: dict) -> Beam:
             mat = _probe_material(probe_mats, p.kn, p.radius, layout.ks_ratio, mu_bb)
             mask = m["rim_probe"] if p.role == "female_rim_edge" else m["male_probe"]
             bodies.append(_member(utils.sphere(V3(*(p.center + shift)), p.radius, material=mat), mask))
+            # joint j lies between beads j and j+1: male probes of bead k press on joint k, rim probes on k-1
+            joint = k - 1 if p.role == "female_rim_edge" else k
+            where.append((joint, p.role, math.degrees(math.atan2(p.center[2], p.center[1]))))
         n_probes = len(bodies) - first_probe
         for centre, radius in layout.guides:
             bodies.append(_member(utils.sphere(V3(*(centre + shift)), radius, material=mats["guide"]), m["guide"]))
         cid, member_ids = O.bodies.appendClumped(bodies)
         beam.probe_ids += list(member_ids[first_probe:first_probe + n_probes])
+        beam.probe_where.update(zip(member_ids[first_probe:first_probe + n_probes], where))
         _set_clump_mass(cid, mass, i_ax, i_tr)
         beam.bead_ids.append(cid)
         beam.bore_planes.append((geom.bore_offset, L + geom.bore_offset))

@@ -152,7 +152,7 @@ class Monitor:
 
     def contacts(self) -> dict:
         bead_e = string_e = other_e = 0.0
-        max_pen = 0.0
+        max_pen, worst = 0.0, None
         for i in O.interactions:
             if not i.isReal:
                 continue
@@ -165,10 +165,21 @@ class Monitor:
             e = 0.5 * fn * fn / ph.kn + (0.5 * fs * fs / ph.ks if ph.ks > 0 else 0.0)
             if i.id1 in self.probe or i.id2 in self.probe:
                 bead_e += e
-                max_pen = max(max_pen, i.geom.penetrationDepth)
+                if i.geom.penetrationDepth > max_pen:
+                    max_pen, worst = i.geom.penetrationDepth, (i.id1 if i.id1 in self.probe else i.id2, fn)
             else:
                 other_e += e
-        return {"bead": bead_e, "string": string_e, "other": other_e, "max_pen": max_pen}
+        return {"bead": bead_e, "string": string_e, "other": other_e, "max_pen": max_pen, "worst": worst}
+
+    def check_overlap(self, c: dict, where: str) -> None:
+        """Stop when a probe sinks into a facet by more than MAX_PROBE_OVERLAP, naming the probe."""
+        if c["max_pen"] <= MAX_PROBE_OVERLAP:
+            return
+        pid, fn = c["worst"]
+        joint, role, azimuth = self.beam.probe_where[pid]
+        raise SimulationError(f"{where}: a {role} probe of joint {joint} (azimuth {azimuth:.0f} deg, 90 = top) "
+                              f"overlaps a facet by {c['max_pen'] * 1e3:.4f} mm (> {MAX_PROBE_OVERLAP * 1e3} mm) "
+                              f"under {fn:.2f} N: beads sink into each other")
 
     def gravity_energy(self) -> float:
         b = self.beam
@@ -289,10 +300,7 @@ class BendingTest:
                 # proportional approach: the last 20 % of the force slows the pull
                 anchor.state.vel = V3(-v_max * float(np.clip(err / (0.2 * target), -1, 1)), 0, 0)
                 self._run(chunk)
-                pen = self.mon.contacts()["max_pen"]
-                if pen > MAX_PROBE_OVERLAP:
-                    raise SimulationError(f"pretension at {T:.2f} N: a probe overlaps a facet by {pen * 1e3:.4f} mm "
-                                          f"(> {MAX_PROBE_OVERLAP * 1e3} mm): beads sink into each other")
+                self.mon.check_overlap(self.mon.contacts(), f"pretension at {T:.2f} N")
                 if O.time - t0 > 5 * target / k_string / v_max + 0.5:
                     raise SimulationError(f"pretension: reached {T:.2f} N of {target:.2f} N in {O.time - t0:.2f} s")
         anchor.state.vel = V3(0, 0, 0)
@@ -325,9 +333,7 @@ class BendingTest:
             "max_probe_overlap_mm": c["max_pen"] * 1e3, "kinetic_energy_J": self.mon.kinetic_energy(),
             "settle_time_s": O.time - t0, "string_offset_mm": self._check_bore("after pretension") * 1e3,
         }
-        if c["max_pen"] > MAX_PROBE_OVERLAP:
-            raise SimulationError(f"after pretension a probe overlaps a facet by {c['max_pen'] * 1e3:.4f} mm "
-                                  f"(> {MAX_PROBE_OVERLAP * 1e3} mm): beads sink into each other")
+        self.mon.check_overlap(c, "after pretension")
         if sag > MAX_TIP_SAG:
             raise SimulationError(f"after pretension the tip sags {sag * 1e3:.3f} mm under self-weight "
                                   f"(> {MAX_TIP_SAG * 1e3} mm): the beam does not hold its shape")
@@ -338,9 +344,7 @@ class BendingTest:
     # ------------------------------------------------------ the cycle
     def _sample(self, phase: str, d: float, base: dict, force: float) -> Sample:
         c = self.mon.contacts()
-        if c["max_pen"] > MAX_PROBE_OVERLAP:
-            raise SimulationError(f"{phase} at {d * 1e3:.2f} mm: a probe overlaps a facet by "
-                                  f"{c['max_pen'] * 1e3:.4f} mm (> {MAX_PROBE_OVERLAP * 1e3} mm)")
+        self.mon.check_overlap(c, f"{phase} at {d * 1e3:.2f} mm")
         self._check_bore(f"{phase} at {d * 1e3:.2f} mm")
         en = O.energy
         s = Sample(
