@@ -156,18 +156,23 @@ def first_contact_index(force: np.ndarray) -> int:
     return int(np.argmax(force > FIRST_CONTACT_FRACTION * np.max(force)))
 
 
-def breaking_point(curve: Curve, min_fraction: float = 0.1) -> BreakingPoint:
+def breaking_point(curve: Curve, min_points: int = 3) -> BreakingPoint:
     """The knee of the loading branch (Text S9's breaking point): the best continuous
     two-segment line fit, F = F_b + k1 (d - d_b) before d_b and F_b + k2 (d - d_b) after,
-    with d_b at a sample and each segment holding at least ``min_fraction`` of the
-    points.  Starts where the force first exceeds 2 % of its maximum (before that
-    the indenter has not touched).  ``breaks`` is False when the stiffness does not at
-    least halve: then the curve has no breaking point within its travel."""
+    with d_b at a sample and each segment holding at least ``min_points`` points.
+    Starts where the force first exceeds 2 % of its maximum (before that the
+    indenter has not touched).  ``breaks`` is False when the stiffness does not at
+    least halve: then the curve has no breaking point within its travel.
+
+    The minimum is a count, not a share of the branch: a beam of stiff beads breaks
+    within a few samples of first contact, and a minimum of 10 % of the points (as
+    until issue 5's 100 GPa run) pinned its knee at the window's edge (0.58 mm for both
+    20 and 100 GPa), which put k1 below that of 5 GPa beads and F_b on the plateau."""
     d, f = curve.branch(True)
     start = first_contact_index(f)
     d, f = d[start:], f[start:]
     n = len(d)
-    m = max(3, int(min_fraction * n))
+    m = max(3, int(min_points))
     if n < 2 * m + 1:
         raise ConfigError(f"breaking point: {n} loading points after first contact, need at least {2 * m + 1}")
     best = None

@@ -118,6 +118,17 @@ def test_breaking_point_of_a_bilinear_curve():
     assert bp.k_before == pytest.approx(1500, rel=0.03) and bp.k_after == pytest.approx(100, rel=0.1)
 
 
+def test_breaking_point_of_a_stiff_beam_that_breaks_within_a_few_samples():
+    """Stiff beads: the rise takes 5 of 120 samples (a 10 % minimum segment would pin the knee later)."""
+    from ccpj.metrics import breaking_point
+    d = np.linspace(0, 6e-3, 121)                                     # 0.05 mm samples
+    f = np.where(d < 0.25e-3, 14000 * d, 3.5 + 50 * (d - 0.25e-3))   # 14 N/mm to 3.5 N, then 0.05 N/mm
+    rng = np.random.default_rng(2)
+    bp = breaking_point(M.Curve.from_arrays(d, f + rng.normal(0, 0.03, d.size)))
+    assert bp.breaks and bp.displacement == pytest.approx(0.25e-3, abs=0.051e-3)
+    assert bp.force == pytest.approx(3.5, rel=0.03) and bp.k_before == pytest.approx(14000, rel=0.15)
+
+
 def test_a_straight_curve_has_no_breaking_point():
     from ccpj.metrics import breaking_point
     d = np.linspace(0, 6e-3, 301)
