@@ -210,6 +210,13 @@ def load(path: str | Path | None = None, overrides: list[str] | dict | None = No
     return cfg
 
 
+def from_record(record: dict, path: str | Path | None = None) -> dict:
+    """The configuration a run used (its run.json record), else the file at ``path``, else the defaults."""
+    if "config" in record:
+        return load(overrides=_flatten(record["config"]), overrides_origin="run.json")
+    return load(path)
+
+
 def resolve(cfg: dict) -> dict:
     """Fill values whose default depends on other keys (recorded resolved)."""
     if cfg["test"]["max_displacement_mm"] == 0.0 and cfg["test"]["type"] in DEFAULT_TRAVEL_MM:

@@ -74,7 +74,7 @@ def run_dir_metrics(run: Path, cfg_path: Path | None, window: float) -> dict:
     record = json.loads(rj.read_text()) if rj.is_file() else {}
     if record.get("status") not in (None, "ok"):
         raise C.ConfigError(f"{run}: the run failed ({record.get('failure', 'unknown reason')}); no curve to evaluate")
-    cfg = C.load(overrides=C._flatten(record["config"])) if "config" in record else C.load(cfg_path)
+    cfg = C.from_record(record, cfg_path)
     curve_path = run / "curve.csv"
     curve = read_csv(curve_path, "displacement_mm", "force_N", phase_col="phase")
     out = curve_metrics(curve, cfg, window)

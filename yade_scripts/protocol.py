@@ -171,6 +171,23 @@ class Monitor:
                 other_e += e
         return {"bead": bead_e, "string": string_e, "other": other_e, "max_pen": max_pen, "worst": worst}
 
+    def probe_contacts(self) -> list[dict]:
+        """Every real probe-facet contact, one row each: which joint, which probe, how deep,
+        how loaded, where (world frame, mm).  Written as contacts_at_failure.csv when a
+        run stops, and read by postprocess/half_space.py."""
+        rows = []
+        for i in O.interactions:
+            if not i.isReal or not (i.id1 in self.probe or i.id2 in self.probe):
+                continue
+            pid = i.id1 if i.id1 in self.probe else i.id2
+            joint, role, azimuth = self.beam.probe_where[pid]
+            cp = i.geom.contactPoint
+            rows.append({"probe_id": pid, "joint": joint, "role": role, "azimuth_deg": azimuth,
+                         "overlap_mm": i.geom.penetrationDepth * 1e3, "normal_force_N": i.phys.normalForce.norm(),
+                         "shear_force_N": i.phys.shearForce.norm(), "kn_N_per_m": i.phys.kn,
+                         "x_mm": cp[0] * 1e3, "y_mm": cp[1] * 1e3, "z_mm": cp[2] * 1e3})
+        return rows
+
     def check_overlap(self, c: dict, where: str) -> None:
         """Stop when a probe sinks into a facet by more than MAX_PROBE_OVERLAP, naming the probe."""
         if c["max_pen"] <= MAX_PROBE_OVERLAP:

@@ -99,6 +99,8 @@ def simulate(cfg: dict, out: Path, progress=print) -> dict:
         record["status"] = "failed"
         record["failure"] = str(exc)
         samples = None
+        # the state that failed, for diagnosis (postprocess/half_space.py); not a curve
+        write_csv(out / "contacts_at_failure.csv", pd.DataFrame(test.mon.probe_contacts()))
     record.update({"steps": O.iter, "wall_time_s": time.time() - t_wall, "dt_s": O.dt,
                    "interactions": len([i for i in O.interactions if i.isReal])})
     return record, samples
@@ -126,7 +128,7 @@ def main(argv=None) -> int:
     if out is None:
         raise C.ConfigError("--out: an output folder is required")
     out.mkdir(parents=True, exist_ok=True)
-    for stale in ("curve.csv", "run.json"):
+    for stale in ("curve.csv", "run.json", "contacts_at_failure.csv"):
         (out / stale).unlink(missing_ok=True)
     write_text(out / "config.toml", C.to_toml(cfg))
 

@@ -1,0 +1,90 @@
+"""Elastic approach of two bead surfaces under given contact forces, from the
+half-space (Boussinesq) solution: the physical yardstick for the DEM's probe
+overlaps.
+
+A rigid-clump DEM has no deformation but its contact overlaps, so an overlap
+is either the elastic approach the contact law stands for, or beads sinking
+into each other numerically.  This module tells the two apart for a snapshot
+of probe contacts (contacts_at_failure.csv, written when a run stops).
+
+Theory.  A normal point load F on an elastic half-space (E, nu) lowers the
+surface at distance r by F (1 - nu^2) / (pi E r); two bodies of the same
+material in contact approach by twice that,
+
+    w = 2 F / (pi E' r),                  E' = E / (1 - nu^2).
+
+A load spread evenly over a circle of area A = pi c^2 lowers it on average
+by 16 (1 - nu^2) F / (3 pi^2 E c) per body, so the self term of a probe that
+stands for the patch A_i is
+
+    w_ii = 32 F_i / (3 pi^2 E' c_i).
+
+With the Winkler mapping of ccpj.contact_layout (kn_i = E' A_i / t_c) every
+probe's patch is A_i = kn_i t_c / E', and the approach at probe i under all the
+joint's forces is w_i = sum_j C_ij F_j.
+
+Limits: the bead surfaces are cones, not half-spaces (the male tip is a
+wedge, more compliant than a half-space; the normals of a joint's contacts
+are not parallel), and the beads' far-field (rod) compliance is not counted.
+Within those, a DEM overlap close to w_i is the elastic approach the resin
+would have under those forces; one far above it is numerical.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+
+from ccpj.config import ConfigError
+
+CONTACT_COLUMNS = ("probe_id", "joint", "role", "azimuth_deg", "overlap_mm", "normal_force_N",
+                   "kn_N_per_m", "x_mm", "y_mm", "z_mm")
+
+
+def influence_matrix(points: np.ndarray, areas: np.ndarray, e_prime: float) -> np.ndarray:
+    """C (m/N): relative approach of two elastic half-spaces at patch i per newton on patch j."""
+    points, areas = np.asarray(points, float), np.asarray(areas, float)
+    r = np.linalg.norm(points[:, None, :] - points[None, :, :], axis=2)
+    np.fill_diagonal(r, 1.0)
+    c = 2.0 / (math.pi * e_prime * r)
+    radius = np.sqrt(areas / math.pi)
+    np.fill_diagonal(c, 32.0 / (3.0 * math.pi ** 2 * e_prime * radius))
+    return c
+
+
+def per_probe(contacts: pd.DataFrame) -> pd.DataFrame:
+    """One row per probe: a probe that touches two facets (near a facet edge) has two
+    contacts; its force is their sum, its overlap the deeper, its point the force-weighted mean."""
+    missing = [c for c in CONTACT_COLUMNS if c not in contacts.columns]
+    if missing:
+        raise ConfigError(f"contacts: missing columns {missing}; expected {list(CONTACT_COLUMNS)}")
+    c = contacts[contacts["overlap_mm"] > 0].copy()
+    w = c["normal_force_N"].clip(lower=1e-12)
+    for ax in ("x_mm", "y_mm", "z_mm"):
+        c[ax + "_w"] = c[ax] * w
+    c["w"] = w
+    g = c.groupby("probe_id").agg(joint=("joint", "first"), role=("role", "first"),
+                                  azimuth_deg=("azimuth_deg", "first"), overlap_mm=("overlap_mm", "max"),
+                                  normal_force_N=("normal_force_N", "sum"), kn_N_per_m=("kn_N_per_m", "first"),
+                                  x=("x_mm_w", "sum"), y=("y_mm_w", "sum"), z=("z_mm_w", "sum"), w=("w", "sum"))
+    for ax in ("x", "y", "z"):
+        g[ax + "_mm"] = g.pop(ax) / g["w"]
+    return g.drop(columns="w").reset_index()
+
+
+def elastic_approach(contacts: pd.DataFrame, e_prime: float, layer_thickness: float) -> pd.DataFrame:
+    """Per probe: the DEM overlap and the half-space approach under the same forces, joint by joint."""
+    probes = per_probe(contacts)
+    out = []
+    for _, joint in probes.groupby("joint"):
+        pts = joint[["x_mm", "y_mm", "z_mm"]].to_numpy() * 1e-3
+        areas = joint["kn_N_per_m"].to_numpy() * layer_thickness / e_prime
+        w = influence_matrix(pts, areas, e_prime) @ joint["normal_force_N"].to_numpy()
+        joint = joint.assign(half_space_approach_mm=w * 1e3)
+        out.append(joint.assign(overlap_to_elastic=joint["overlap_mm"] / joint["half_space_approach_mm"]))
+    cols = ["joint", "role", "azimuth_deg", "overlap_mm", "half_space_approach_mm", "overlap_to_elastic",
+            "normal_force_N", "kn_N_per_m", "x_mm", "y_mm", "z_mm", "probe_id"]
+    if not out:
+        return pd.DataFrame(columns=cols)
+    return pd.concat(out)[cols].sort_values("overlap_mm", ascending=False, ignore_index=True)
