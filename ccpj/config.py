@@ -102,6 +102,9 @@ SCHEMA: tuple[Param, ...] = (
           "fraction of the critical time step used", bounds=(0.0, 1.0, False, True)),
     Param("numerics.string_density_scale", float, 100.0, "-", "yade-facts.md (x100 left F(20 mm) unchanged, 4.75 vs 4.74 N)",
           "mass scaling of the string nodes to lift the time step", bounds=_POS),
+    Param("numerics.max_probe_overlap_mm", float, 0.05, "mm", "issue 3 acceptance (no probe deeper than 0.05 mm in the cycle)",
+          "a run stops when a probe sinks deeper into a facet; a larger value is outside the acceptance "
+          "(diagnosis only: see postprocess/half_space.py)", bounds=_POS),
     # -- output --------------------------------------------------------------
     Param("output.sample_every_mm", float, 0.05, "mm", "chosen", "indenter travel between recorded samples", bounds=_POS),
     Param("output.vtk", bool, False, "-", "chosen", "write VTK files for ParaView"),

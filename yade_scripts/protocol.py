@@ -32,7 +32,6 @@ from ccpj.contact_layout import GUIDE_INSET
 from yade.minieigenHP import Vector3 as V3  # noqa: E402
 
 # stability limits (issue 3)
-MAX_PROBE_OVERLAP = 0.05e-3          # m
 MAX_TIP_SAG = 0.5e-3                 # m, after pretension under self-weight
 MAX_TENSION_MISMATCH = 0.02          # tip vs base, at rest
 MAX_BEAD_SPEED = 2.0                 # m/s: anything faster is a blow-up here
@@ -189,13 +188,14 @@ class Monitor:
         return rows
 
     def check_overlap(self, c: dict, where: str) -> None:
-        """Stop when a probe sinks into a facet by more than MAX_PROBE_OVERLAP, naming the probe."""
-        if c["max_pen"] <= MAX_PROBE_OVERLAP:
+        """Stop when a probe sinks into a facet deeper than numerics.max_probe_overlap_mm, naming the probe."""
+        limit = self.beam.cfg["numerics"]["max_probe_overlap_mm"] * 1e-3
+        if c["max_pen"] <= limit:
             return
         pid, fn = c["worst"]
         joint, role, azimuth = self.beam.probe_where[pid]
         raise SimulationError(f"{where}: a {role} probe of joint {joint} (azimuth {azimuth:.0f} deg, 90 = top) "
-                              f"overlaps a facet by {c['max_pen'] * 1e3:.4f} mm (> {MAX_PROBE_OVERLAP * 1e3} mm) "
+                              f"overlaps a facet by {c['max_pen'] * 1e3:.4f} mm (> {limit * 1e3:g} mm) "
                               f"under {fn:.2f} N: beads sink into each other")
 
     def gravity_energy(self) -> float:
@@ -347,7 +347,8 @@ class BendingTest:
             "tip_sag_mm": sag * 1e3, "tip_sag_limit_mm": MAX_TIP_SAG * 1e3,
             "tension_base_N": tb, "tension_tip_N": tt, "tension_mismatch": mismatch,
             "tension_mismatch_limit": MAX_TENSION_MISMATCH,
-            "max_probe_overlap_mm": c["max_pen"] * 1e3, "kinetic_energy_J": self.mon.kinetic_energy(),
+            "max_probe_overlap_mm": c["max_pen"] * 1e3,
+            "max_probe_overlap_limit_mm": self.cfg["numerics"]["max_probe_overlap_mm"], "kinetic_energy_J": self.mon.kinetic_energy(),
             "settle_time_s": O.time - t0, "string_offset_mm": self._check_bore("after pretension") * 1e3,
         }
         self.mon.check_overlap(c, "after pretension")
