@@ -4,7 +4,9 @@
 
 The default study (issue 4) is the bending cycle at 40 and 90 deg, 50 N;
 fig_s34 (issue 5) is the 40 deg, 50 N beam at bead moduli 0.571 to 100 GPa
-for the cross-check with the rigid-bead model (theory/cross_check.py).  A
+for the cross-check with the rigid-bead model (theory/cross_check.py);
+quasi_static (issue 3) is the 90 deg beam at two indenter speeds and two
+pretensions (benchmarks/quasi_static.py compares them).  A
 case is skipped when DIR/<case>/run.json says "ok", its config_hash matches
 the configuration it would run now, and curve.csv is there; --force reruns.
 Every case runs in its own process (one YADE scene each); a case that fails
@@ -40,7 +42,14 @@ FIG_S34_STUDY = {
                                     "test.max_displacement_mm=6", "test.unload=false"]
     for e in FIG_S34_MODULI_GPA
 }
-STUDIES = {"default": DEFAULT_STUDY, "fig_s34": FIG_S34_STUDY}
+# Issue 3's quasi-static and pretension checks on the 90 deg beam: the indenter speed halved
+# (force at 20 mm within 3 %, loop area within 10 %) and the pretension raised to 120 N (stiffer).
+QUASI_STATIC_STUDY = {
+    "bending_a90_50N_v50": ["bead.cone_angle_deg=90", "test.pretension_N=50", "test.indenter_speed_mm_s=50"],
+    "bending_a90_50N_v25": ["bead.cone_angle_deg=90", "test.pretension_N=50", "test.indenter_speed_mm_s=25"],
+    "bending_a90_120N_v50": ["bead.cone_angle_deg=90", "test.pretension_N=120", "test.indenter_speed_mm_s=50"],
+}
+STUDIES = {"default": DEFAULT_STUDY, "fig_s34": FIG_S34_STUDY, "quasi_static": QUASI_STATIC_STUDY}
 
 
 def is_done(out: Path, cfg: dict) -> bool:
