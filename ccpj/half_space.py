@@ -23,7 +23,9 @@ With the Winkler mapping of ccpj.contact_layout (kn_i = E' A_i / t_c) every
 probe's patch is A_i = kn_i t_c / E', and the approach at probe i under all the
 joint's forces is w_i = sum_j C_ij F_j.
 
-Limits: the bead surfaces are cones, not half-spaces (the male tip is a
+Limits: an edge-ring probe stands for its face strip, so its load counts as
+spread over the strip; a rounded edge's true line contact, a fillet wide, is
+more compliant, so for edge probes w_i is a lower bound.  The bead surfaces are cones, not half-spaces (the male tip is a
 wedge, more compliant than a half-space; the normals of a joint's contacts
 are not parallel), and the beads' far-field (rod) compliance is not counted.
 Within those, a DEM overlap close to w_i is the elastic approach the resin
