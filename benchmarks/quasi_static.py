@@ -7,7 +7,8 @@ and prints
 * for every run: the peak kinetic energy as a share of the indenter's work
   (limit 1 %), the energy-book residual (limit 3 %) and numerical damping as
   a share of the loop (limit 10 %);
-* pretension 50 -> 120 N: the apparent bending modulus (the beam should stiffen).
+* pretension 50 -> 120 N (the 120 N run to 2.5 mm): the apparent bending
+  modulus over the first 2 mm and the peak force (the beam should stiffen).
 
     /usr/bin/python3.11 benchmarks/quasi_static.py [--quick] [--runs runs/quasi_static]
 
@@ -25,10 +26,11 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from ccpj import config as C  # noqa: E402
-from postprocess.metrics import run_dir_metrics  # noqa: E402
+from postprocess.metrics import curve_metrics, read_csv, run_dir_metrics  # noqa: E402
 
 END_WINDOW = 0.05     # of the travel: the force "at 20 mm" is the mean over the last 1 mm of loading,
                       # because stick-slip ripples the 90 deg curve by +-0.15 N from sample to sample
+SLOPE_WINDOW_MM = 2.0  # the 50 N run's own window (10 % of 20 mm), used for both pretensions
 LIMITS = {"force_change": 0.03, "loop_change": 0.10, "kinetic": 0.01, "books": 0.03, "damping": 0.10}
 
 
@@ -77,10 +79,18 @@ def main() -> int:
         check("change of the loop area", (w2 - w1) / w1, LIMITS["loop_change"])
     hi = m.get("bending_a90_120N_v50")
     if fast and hi:
-        e1, e2 = fast["apparent_bending_modulus_MPa"], hi["apparent_bending_modulus_MPa"]
+        # same slope window for both (the first SLOPE_WINDOW_MM of travel): the 120 N run goes to 2.5 mm only
+        e = {}
+        for name in ("bending_a90_50N_v50", "bending_a90_120N_v50"):
+            d = args.runs / name
+            cfg = C.from_record(json.loads((d / "run.json").read_text()))
+            curve = read_csv(d / "curve.csv", "displacement_mm", "force_N", phase_col="phase")
+            e[name] = curve_metrics(curve, cfg, SLOPE_WINDOW_MM * 1e-3 / curve.max_displacement)
+        e1, e2 = (e[n]["apparent_bending_modulus_MPa"] for n in ("bending_a90_50N_v50", "bending_a90_120N_v50"))
         good = e2 > e1
         ok &= good
-        print(f"\npretension 50 -> 120 N: apparent bending modulus {e1:.1f} -> {e2:.1f} MPa "
+        print(f"\npretension 50 -> 120 N: apparent bending modulus over the first {SLOPE_WINDOW_MM:g} mm "
+              f"{e1:.1f} -> {e2:.1f} MPa; peak force {fast['peak_force_N']:.3f} -> {hi['peak_force_N']:.3f} N "
               f"({'stiffens' if good else 'does NOT stiffen'})")
     if len(m) < 3:
         ok = False

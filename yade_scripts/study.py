@@ -6,7 +6,7 @@ The default study (issue 4) is the bending cycle at 40 and 90 deg, 50 N;
 fig_s34 (issue 5) is the 40 deg, 50 N beam at bead moduli 0.571 to 100 GPa
 for the cross-check with the rigid-bead model (theory/cross_check.py);
 quasi_static (issue 3) is the 90 deg beam at two indenter speeds and two
-pretensions (benchmarks/quasi_static.py compares them).  A
+pretensions (120 N to 2.5 mm) (benchmarks/quasi_static.py compares them).  A
 case is skipped when DIR/<case>/run.json says "ok", its config_hash matches
 the configuration it would run now, and curve.csv is there; --force reruns.
 Every case runs in its own process (one YADE scene each); a case that fails
@@ -47,7 +47,10 @@ FIG_S34_STUDY = {
 QUASI_STATIC_STUDY = {
     "bending_a90_50N_v50": ["bead.cone_angle_deg=90", "test.pretension_N=50", "test.indenter_speed_mm_s=50"],
     "bending_a90_50N_v25": ["bead.cone_angle_deg=90", "test.pretension_N=50", "test.indenter_speed_mm_s=25"],
-    "bending_a90_120N_v50": ["bead.cone_angle_deg=90", "test.pretension_N=120", "test.indenter_speed_mm_s=50"],
+    # 2.5 mm only: at fast resolution the 120 N beam stops at 3.29 mm on the 0.05 mm overlap check (0.052 mm
+    # under 35 N at the bottom edge of joint 0, where two resin half-spaces would approach by 0.072 mm)
+    "bending_a90_120N_v50": ["bead.cone_angle_deg=90", "test.pretension_N=120", "test.indenter_speed_mm_s=50",
+                             "test.max_displacement_mm=2.5"],
 }
 STUDIES = {"default": DEFAULT_STUDY, "fig_s34": FIG_S34_STUDY, "quasi_static": QUASI_STATIC_STUDY}
 
