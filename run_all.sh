@@ -44,7 +44,7 @@ if [[ -n "$screenshot" ]]; then
   "$here/install_deps.sh" --with-chromium || exit 1
   # the page as a user sees it; no profile, no network, no GPU
   chromium --headless --no-sandbox --disable-gpu --no-first-run --disable-background-networking \
-    --disable-component-update --disable-sync --hide-scrollbars --window-size=1280,4000 \
+    --disable-component-update --disable-sync --hide-scrollbars --window-size=1280,2600 \
     --user-data-dir="$(mktemp -d)" --screenshot="$here/reports/index.png" "file://$here/reports/index.html" \
     >/dev/null 2>&1 || { echo "run_all.sh: chromium could not render reports/index.html" >&2; exit 1; }
 fi

@@ -38,7 +38,10 @@ import math
 import numpy as np
 import pandas as pd
 
+from ccpj import config as C
+from ccpj.bead_geometry import BeadGeometry
 from ccpj.config import ConfigError
+from ccpj.contact_layout import contact_layer_thickness, plane_strain_modulus
 
 CONTACT_COLUMNS = ("probe_id", "joint", "role", "azimuth_deg", "overlap_mm", "normal_force_N",
                    "kn_N_per_m", "x_mm", "y_mm", "z_mm")
@@ -90,3 +93,18 @@ def elastic_approach(contacts: pd.DataFrame, e_prime: float, layer_thickness: fl
     if not out:
         return pd.DataFrame(columns=cols)
     return pd.concat(out)[cols].sort_values("overlap_mm", ascending=False, ignore_index=True)
+
+
+def check_contacts(contacts: pd.DataFrame, cfg: dict) -> pd.DataFrame:
+    """elastic_approach with the bead's E' and the Winkler layer t_c of the configuration."""
+    s = C.si(cfg)
+    return elastic_approach(contacts, plane_strain_modulus(s["bead_E"], s["bead_nu"]),
+                            contact_layer_thickness(BeadGeometry.from_config(cfg)))
+
+
+def summary_line(table: pd.DataFrame) -> str:
+    """The deepest probe's overlap against the half-space approach, in one sentence."""
+    worst = table.iloc[0]
+    return (f"deepest overlap {worst['overlap_mm']:.4f} mm ({worst['role']}, joint {int(worst['joint'])}); "
+            f"half-space approach under the same forces {worst['half_space_approach_mm']:.4f} mm: "
+            f"ratio {worst['overlap_to_elastic']:.2f}")

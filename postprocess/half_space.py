@@ -21,10 +21,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import pandas as pd  # noqa: E402
 
 from ccpj import config as C  # noqa: E402
-from ccpj.bead_geometry import BeadGeometry  # noqa: E402
 from ccpj.cli import run_main  # noqa: E402
-from ccpj.contact_layout import contact_layer_thickness, plane_strain_modulus  # noqa: E402
-from ccpj.half_space import elastic_approach  # noqa: E402
+from ccpj.half_space import check_contacts, summary_line  # noqa: E402
 from ccpj.io import write_csv  # noqa: E402
 
 ELASTIC_RATIO = 1.5   # an overlap within 1.5 x the half-space approach is called elastic
@@ -42,21 +40,15 @@ def main(argv=None) -> int:
         raise C.ConfigError(f"--contacts {path}: no such file (run_test.py writes it when a run stops)")
     rj = args.run / "run.json"
     record = json.loads(rj.read_text()) if rj.is_file() else {}
-    cfg = C.from_record(record, args.config)
-    s = C.si(cfg)
-    table = elastic_approach(pd.read_csv(path), plane_strain_modulus(s["bead_E"], s["bead_nu"]),
-                             contact_layer_thickness(BeadGeometry.from_config(cfg)))
+    table = check_contacts(pd.read_csv(path), C.from_record(record, args.config))
     if table.empty:
         raise C.ConfigError(f"--contacts {path}: no probe contact with a positive overlap")
     write_csv(args.run / "half_space_check.csv", table)
     if record.get("failure"):
         print(f"failure: {record['failure']}")
     print(table.head(args.show).to_string(index=False, float_format=lambda x: f"{x:.4g}"))
-    worst = table.iloc[0]
-    verdict = "elastic" if worst["overlap_to_elastic"] <= ELASTIC_RATIO else "numerical"
-    print(f"deepest overlap {worst['overlap_mm']:.4f} mm ({worst['role']}, joint {int(worst['joint'])}); "
-          f"half-space approach under the same forces {worst['half_space_approach_mm']:.4f} mm: "
-          f"ratio {worst['overlap_to_elastic']:.2f}, {verdict} "
+    verdict = "elastic" if table.iloc[0]["overlap_to_elastic"] <= ELASTIC_RATIO else "numerical"
+    print(f"{summary_line(table)}, {verdict} "
           f"({'within' if verdict == 'elastic' else 'beyond'} {ELASTIC_RATIO} x the resin's elastic approach)")
     return 0
 

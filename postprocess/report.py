@@ -27,6 +27,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from ccpj import config as C  # noqa: E402
+from ccpj.half_space import check_contacts, summary_line  # noqa: E402
 from ccpj.io import save_figure, write_csv, write_text  # noqa: E402
 
 # Table S2 (40 deg beads, 50 N): experiment and the seed's ABAQUS model by bead-bead friction
@@ -157,6 +158,19 @@ def summary(runs) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def _overlap_diagnosis(run) -> str:
+    """For a run that stopped with contacts_at_failure.csv: its deepest overlap against the
+    approach of two resin half-spaces under the same forces (postprocess/half_space.py)."""
+    path = run["dir"] / "contacts_at_failure.csv"
+    if run["record"].get("status") == "ok" or "config" not in run["record"] or not path.is_file():
+        return ""
+    try:
+        table = check_contacts(pd.read_csv(path), C.from_record(run["record"]))
+    except (C.ConfigError, pd.errors.EmptyDataError):
+        return ""
+    return f" [{summary_line(table)}]" if len(table) else ""
+
+
 def _table_html(df: pd.DataFrame) -> str:
     # wide tables scroll inside their box instead of running off the page
     return "<div class='wide'>" + df.to_html(index=False, float_format=lambda x: f"{x:.4g}", na_rep="-",
@@ -178,8 +192,10 @@ def write_report(runs, out: Path) -> Path:
              "<h1>CCPJ-DEM study report</h1>"]
     failed = summ[summ["status"] != "ok"] if len(summ) else summ
     if len(failed):
+        diagnosis = {r["name"]: _overlap_diagnosis(r) for r in runs}
         parts.append("<h2 class='fail'>Failed runs</h2><ul>" + "".join(
-            f"<li class='fail'><b>{html.escape(str(r.run))}</b>: {html.escape(str(r.failure))}</li>" for r in failed.itertuples()) + "</ul>")
+            f"<li class='fail'><b>{html.escape(str(r.run))}</b>: {html.escape(str(r.failure))}"
+            f"{html.escape(diagnosis.get(r.run, ''))}</li>" for r in failed.itertuples()) + "</ul>")
     # the reasons of failures are listed above; the table stays narrow
     parts.append("<h2>Runs</h2>" + _table_html(summ.drop(columns=["failure"], errors="ignore")))
     if len(s2):

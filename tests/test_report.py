@@ -64,3 +64,14 @@ def test_table_s2_keeps_a_failed_40_deg_run_with_no_model_value(tmp_path, cli):
     s2 = pd.read_csv(tmp_path / "rep" / "table_s2.csv")
     assert len(s2) == 2 and (s2["status"] == "failed").all() and s2["this_model"].isna().all()
     assert "Table S2" in (tmp_path / "rep" / "index.html").read_text()
+
+
+def test_a_failed_run_with_contacts_gets_the_half_space_diagnosis(tmp_path, cli):
+    runs = tmp_path / "runs"
+    d = fake_run(runs, "bending_a40_50N", 40, status="failed")
+    pd.DataFrame([{"probe_id": 7, "joint": 0, "role": "male_surface", "azimuth_deg": 94.0, "overlap_mm": 0.06,
+                   "normal_force_N": 12.0, "kn_N_per_m": 2.4e5, "x_mm": 21.3, "y_mm": 0.0, "z_mm": 2.1}]
+                 ).to_csv(d / "contacts_at_failure.csv", index=False)
+    res = cli("postprocess/report.py", "--runs", runs, "--out", tmp_path / "rep")
+    assert res.returncode == 0, res.stderr
+    assert "half-space approach under the same forces" in (tmp_path / "rep" / "index.html").read_text()

@@ -7,7 +7,7 @@ fig_s34 (issue 5) is the 40 deg, 50 N beam at bead moduli 0.571 to 100 GPa
 for the cross-check with the rigid-bead model (theory/cross_check.py);
 quasi_static (issue 3) is the 90 deg beam at two indenter speeds and two
 pretensions (120 N to 2.5 mm) (benchmarks/quasi_static.py compares them);
-diagnosis is the 40 deg cycle with the overlap limit raised (outside the
+diagnosis is the 40 and 90 deg cycles with the overlap limit raised (outside the
 acceptance).  A
 case is skipped when DIR/<case>/run.json says "ok", its config_hash matches
 the configuration it would run now, and curve.csv is there; --force reruns.
@@ -54,10 +54,11 @@ QUASI_STATIC_STUDY = {
     "bending_a90_120N_v50": ["bead.cone_angle_deg=90", "test.pretension_N=120", "test.indenter_speed_mm_s=50",
                              "test.max_displacement_mm=2.5"],
 }
-# Outside the acceptance, for diagnosis only: the 40 deg cycle with the overlap limit raised from 0.05 to
+# Outside the acceptance, for diagnosis only: the 40 and 90 deg cycles with the overlap limit raised from 0.05 to
 # 0.15 mm (the resin's own elastic approach reaches 0.05 mm there; README, first known limit).
 DIAGNOSIS_STUDY = {
     "bending_a40_50N_overlap0.15": ["bead.cone_angle_deg=40", "test.pretension_N=50", "numerics.max_probe_overlap_mm=0.15"],
+    "bending_a90_50N_overlap0.15": ["bead.cone_angle_deg=90", "test.pretension_N=50", "numerics.max_probe_overlap_mm=0.15"],
 }
 STUDIES = {"default": DEFAULT_STUDY, "fig_s34": FIG_S34_STUDY, "quasi_static": QUASI_STATIC_STUDY,
            "diagnosis": DIAGNOSIS_STUDY}
