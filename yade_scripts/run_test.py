@@ -7,7 +7,9 @@ Writes DIR/curve.csv (a row per sample: time_s, displacement_mm, force_N,
 string_tension_N, phase, and the energy terms), DIR/run.json (resolved
 configuration, versions, wall time, steps, time step, stability checks and
 energy books), DIR/config.toml and, with output.vtk = true, DIR/vtk/*.vtu.
-A run that goes unstable writes run.json with status "failed" and no curve.
+A run that goes unstable writes run.json with status "failed", no curve, and
+DIR/contacts_at_failure.csv (every probe contact at that moment, for
+postprocess/half_space.py).
 
 Under yade-batch the parameters come from the table: columns named like the
 configuration keys with '.' written '__' (bead__cone_angle_deg), plus `out`.
