@@ -15,7 +15,6 @@ and prints
 Exit 1 when a run failed or a check is out of its limit.
 """
 import argparse
-import json
 import subprocess
 import sys
 from pathlib import Path
@@ -25,8 +24,8 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from ccpj import config as C  # noqa: E402
-from postprocess.metrics import curve_metrics, read_csv, run_dir_metrics  # noqa: E402
+from ccpj.io import read_run_record  # noqa: E402
+from postprocess.metrics import run_dir_metrics  # noqa: E402
 
 END_WINDOW = 0.05     # of the travel: the force "at 20 mm" is the mean over the last 1 mm of loading,
                       # because stick-slip ripples the 90 deg curve by +-0.15 N from sample to sample
@@ -46,11 +45,13 @@ def main() -> int:
     m, books = {}, {}
     for name in ("bending_a90_50N_v50", "bending_a90_50N_v25", "bending_a90_120N_v50"):
         d = args.runs / name
-        rec = json.loads((d / "run.json").read_text()) if (d / "run.json").is_file() else {}
+        rec = read_run_record(d)
         if rec.get("status") != "ok":
             print(f"{name}: {rec.get('status', 'missing')} {rec.get('failure', '')}")
             continue
-        m[name], books[name] = run_dir_metrics(d, None, 0.1), rec["energy_books"]
+        # the same slope window, the first SLOPE_WINDOW_MM of travel, for every run (the 120 N run goes 2.5 mm)
+        window = SLOPE_WINDOW_MM / rec["config"]["test"]["max_displacement_mm"]
+        m[name], books[name] = run_dir_metrics(d, None, window), rec["energy_books"]
         c = pd.read_csv(d / "curve.csv")
         c = c[c["phase"] == "loading"]
         m[name]["end_force_N"] = float(c[c["displacement_mm"] >= (1 - END_WINDOW) * c["displacement_mm"].max()]["force_N"].mean())
@@ -79,14 +80,7 @@ def main() -> int:
         check("change of the loop area", (w2 - w1) / w1, LIMITS["loop_change"])
     hi = m.get("bending_a90_120N_v50")
     if fast and hi:
-        # same slope window for both (the first SLOPE_WINDOW_MM of travel): the 120 N run goes to 2.5 mm only
-        e = {}
-        for name in ("bending_a90_50N_v50", "bending_a90_120N_v50"):
-            d = args.runs / name
-            cfg = C.from_record(json.loads((d / "run.json").read_text()))
-            curve = read_csv(d / "curve.csv", "displacement_mm", "force_N", phase_col="phase")
-            e[name] = curve_metrics(curve, cfg, SLOPE_WINDOW_MM * 1e-3 / curve.max_displacement)
-        e1, e2 = (e[n]["apparent_bending_modulus_MPa"] for n in ("bending_a90_50N_v50", "bending_a90_120N_v50"))
+        e1, e2 = fast["apparent_bending_modulus_MPa"], hi["apparent_bending_modulus_MPa"]
         good = e2 > e1
         ok &= good
         print(f"\npretension 50 -> 120 N: apparent bending modulus over the first {SLOPE_WINDOW_MM:g} mm "

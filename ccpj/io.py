@@ -48,6 +48,12 @@ def save_figure(fig, path) -> None:
     plt.close(fig)
 
 
+def read_run_record(run_dir) -> dict:
+    """A run folder's run.json as a dict, or {} when the folder has none (a measured curve)."""
+    path = Path(run_dir) / "run.json"
+    return json.loads(path.read_text()) if path.is_file() else {}
+
+
 def _jsonable(x):
     try:
         import numpy as np

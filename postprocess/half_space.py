@@ -12,7 +12,6 @@ the deepest ones.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -23,7 +22,7 @@ import pandas as pd  # noqa: E402
 from ccpj import config as C  # noqa: E402
 from ccpj.cli import run_main  # noqa: E402
 from ccpj.half_space import check_contacts, summary_line  # noqa: E402
-from ccpj.io import write_csv  # noqa: E402
+from ccpj.io import read_run_record, write_csv  # noqa: E402
 
 ELASTIC_RATIO = 1.5   # an overlap within 1.5 x the half-space approach is called elastic
 
@@ -38,8 +37,7 @@ def main(argv=None) -> int:
     path = args.contacts or args.run / "contacts_at_failure.csv"
     if not path.is_file():
         raise C.ConfigError(f"--contacts {path}: no such file (run_test.py writes it when a run stops)")
-    rj = args.run / "run.json"
-    record = json.loads(rj.read_text()) if rj.is_file() else {}
+    record = read_run_record(args.run)
     table = check_contacts(pd.read_csv(path), C.from_record(record, args.config))
     if table.empty:
         raise C.ConfigError(f"--contacts {path}: no probe contact with a positive overlap")

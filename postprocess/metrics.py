@@ -10,7 +10,6 @@ defaults.  Definitions: ccpj/metrics.py and ../shared/notes/definitions.md.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 from pathlib import Path
@@ -23,7 +22,7 @@ from ccpj import config as C  # noqa: E402
 from ccpj import metrics as M  # noqa: E402
 from ccpj.bead_geometry import BeadGeometry  # noqa: E402
 from ccpj.cli import run_main  # noqa: E402
-from ccpj.io import write_json  # noqa: E402
+from ccpj.io import read_run_record, write_json  # noqa: E402
 
 SIM_COLUMNS = ("displacement_mm", "force_N", "phase")
 
@@ -70,8 +69,7 @@ def read_csv(path: Path, dcol: str, fcol: str, scale_d: float = 1.0, scale_f: fl
 
 
 def run_dir_metrics(run: Path, cfg_path: Path | None, window: float) -> dict:
-    rj = run / "run.json"
-    record = json.loads(rj.read_text()) if rj.is_file() else {}
+    record = read_run_record(run)
     if record.get("status") not in (None, "ok"):
         raise C.ConfigError(f"{run}: the run failed ({record.get('failure', 'unknown reason')}); no curve to evaluate")
     cfg = C.from_record(record, cfg_path)

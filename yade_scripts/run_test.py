@@ -17,7 +17,6 @@ configuration keys with '.' written '__' (bead__cone_angle_deg), plus `out`.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import subprocess
 import sys
@@ -35,6 +34,7 @@ import pandas as pd  # noqa: E402
 
 from ccpj import config as C  # noqa: E402
 from ccpj.cli import SimulationError, run_main  # noqa: E402
+from ccpj.half_space import CONTACT_COLUMNS  # noqa: E402
 from ccpj.io import write_csv, write_json, write_text  # noqa: E402
 
 IMPLEMENTED_TESTS = ("bending",)
@@ -102,7 +102,8 @@ def simulate(cfg: dict, out: Path, progress=print) -> dict:
         record["failure"] = str(exc)
         samples = None
         # the state that failed, for diagnosis (postprocess/half_space.py); not a curve
-        write_csv(out / "contacts_at_failure.csv", pd.DataFrame(test.mon.probe_contacts()))
+        write_csv(out / "contacts_at_failure.csv",
+                  pd.DataFrame(test.mon.probe_contacts(), columns=list(CONTACT_COLUMNS) + ["shear_force_N"]))
     record.update({"steps": O.iter, "wall_time_s": time.time() - t_wall, "dt_s": O.dt,
                    "interactions": len([i for i in O.interactions if i.isReal])})
     return record, samples
