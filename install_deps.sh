@@ -5,7 +5,7 @@
 #   YADE 2023.02a and the Debian Python 3.11 stack it runs in.
 set -euo pipefail
 
-PACKAGES=(yade python3-numpy python3-scipy python3-pandas python3-matplotlib python3-stl python3-pytest)
+PACKAGES=(yade python3-numpy python3-scipy python3-pandas python3-matplotlib python3-stl python3-pytest python3-distributed)
 # optional extras, installed only when asked: chromium renders the report to PNG
 if [[ "${1:-}" == "--with-chromium" ]]; then PACKAGES+=(chromium); fi
 

@@ -6,18 +6,22 @@
 #   ./run_all.sh --force    rerun cases whose outputs are complete
 #   ./run_all.sh --screenshot   also render reports/index.png with headless Chromium
 #                               (installs Debian's chromium if it is missing)
+#   ./run_all.sh --no-sweeps    skip the seed's parametric sweeps (sweep/tables/, on Dask)
+# The sweeps run every row of sweep/tables/*.csv at default resolution (hours
+# on 2 cores); --quick runs the rows marked quick at fast resolution.
 set -uo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 cd "$here"
 "$here/install_deps.sh" || exit 1
 PY=/usr/bin/python3.11
-quick=""; force=""; screenshot=""
+quick=""; force=""; screenshot=""; sweeps=1
 for a in "$@"; do
   case "$a" in
     --quick) quick="--quick" ;;
     --force) force="--force" ;;
     --screenshot) screenshot=1 ;;
-    *) echo "run_all.sh: unknown option '$a' (allowed: --quick, --force, --screenshot)" >&2; exit 2 ;;
+    --no-sweeps) sweeps="" ;;
+    *) echo "run_all.sh: unknown option '$a' (allowed: --quick, --force, --screenshot, --no-sweeps)" >&2; exit 2 ;;
   esac
 done
 runs="runs"; [[ -n "$quick" ]] && runs="runs/quick"
@@ -29,10 +33,15 @@ echo "== study ($runs)"
 $PY yade_scripts/study.py $quick $force --runs "$runs"
 study_rc=$?
 
+if [[ -n "$sweeps" ]]; then
+  echo "== parametric sweeps ($runs/sweeps, Dask local cluster)"
+  $PY -m sweep.studies $quick $force --out "$runs/sweeps" || exit 1
+fi
+
 echo "== metrics"
 ok_runs=()
 for d in "$runs"/*/; do
-  [[ -f "$d/curve.csv" ]] && ok_runs+=("$d")
+  [[ -f "$d/curve.csv" ]] && ok_runs+=("$d")   # the sweeps' cases have their metrics already
 done
 metrics_rc=0
 if [[ ${#ok_runs[@]} -gt 0 ]]; then $PY postprocess/metrics.py "${ok_runs[@]}" || metrics_rc=$?; fi

@@ -10,6 +10,9 @@ writes, each PNG with the CSV behind it:
     table_s2.csv         experiment, seed FE and this model (Table S2)
     summary.csv          one row per run
     index.html           all of it, with the resolved configurations and versions
+and, when --sweeps (default RUNS/sweeps) holds sweeps, their figures and the
+seed's trends judged from them (sweep/report.py: sweep_<table>.png, trends.csv).
+Run folders below the sweeps are not listed among the runs.
 """
 from __future__ import annotations
 
@@ -47,10 +50,13 @@ ENERGY_COLUMNS = {
 }
 
 
-def load_runs(root: Path) -> list[dict]:
+def load_runs(root: Path, skip: Path | None = None) -> list[dict]:
+    """Every run folder below ``root``, except those below ``skip`` (the sweeps, reported on their own)."""
     runs = []
     for rj in sorted(root.glob("**/run.json")):
         d = rj.parent
+        if skip is not None and skip.resolve() in d.resolve().parents:
+            continue
         rec = json.loads(rj.read_text())
         m = json.loads((d / "metrics.json").read_text()) if (d / "metrics.json").is_file() else {}
         curve = pd.read_csv(d / "curve.csv") if (d / "curve.csv").is_file() and rec.get("status") == "ok" else None
@@ -178,7 +184,7 @@ def _table_html(df: pd.DataFrame) -> str:
 
 
 
-def write_report(runs, out: Path) -> Path:
+def write_report(runs, out: Path, sweeps: Path | None = None) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     figs = [f for f in (figure_loops(runs, out), figure_tension(runs, out)) if f]
     figs += [f for f in (figure_energy(r, out) for r in runs) if f]
@@ -202,6 +208,9 @@ def write_report(runs, out: Path) -> Path:
         parts.append("<h2>Table S2: experiment, seed FE, this model</h2>" + _table_html(s2))
     for f in figs:
         parts.append(f"<h2>{html.escape(f)}</h2><img src='{f}'>")
+    if sweeps is not None and sweeps.is_dir():
+        from sweep.report import section
+        parts.append(section(sweeps, out))
     parts.append("<h2>Resolved configurations and versions</h2>")
     for r in runs:
         rec = r["record"]
@@ -218,9 +227,13 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--runs", type=Path, default=Path("runs"))
     ap.add_argument("--out", type=Path, default=Path("reports"))
+    ap.add_argument("--sweeps", type=Path, help="folder of sweeps (<table>/results.csv) to report with their "
+                                                 "trends (default: RUNS/sweeps when it exists)")
     args = ap.parse_args(argv)
-    runs = load_runs(args.runs)
-    print(f"report: {write_report(runs, args.out)} ({len(runs)} runs)")
+    sweeps = args.sweeps or args.runs / "sweeps"
+    runs = load_runs(args.runs, skip=sweeps)
+    print(f"report: {write_report(runs, args.out, sweeps)} ({len(runs)} runs"
+          + (f", sweeps of {sweeps}" if sweeps.is_dir() else "") + ")")
     return 0
 
 

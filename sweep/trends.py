@@ -1,0 +1,224 @@
+"""The seed's parametric trends (Text S2, S10; Figs. S20, S26-S27, S36, S38),
+each judged by a rule in code from a sweep's results.csv.
+
+A rule sees only the cases that ran ok.  It says "held" or "not held" with the
+numbers it used, or "not judged" when too few cases ran.  The thresholds are
+stated with their reason; none is tuned to make a trend hold.
+
+Shared yardsticks:
+* RISE_MIN = 5 %: a rise (or fall) must exceed the run-to-run scatter of the
+  figures, which issue 10 bounds at 3 % (speed and time step halved).
+* STEP_TOL = 3 %: inside a monotone trend, one step may go the wrong way by at
+  most this much (the same scatter).
+* FLAT_MAX = 10 %: "barely moves" / "negligible" / "roughly unchanged" means
+  a spread (max - min over the mean) below 10 %, three times the scatter; the
+  loss factor's spread is also allowed 0.02 absolute (issue 10's tolerance).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+import pandas as pd
+
+E = "apparent_bending_modulus_MPa"
+ETA = "loss_factor"
+W_D = "W_D_J"
+FRICTION = "friction_dissipation_J"
+
+RISE_MIN = 0.05
+STEP_TOL = 0.03
+FLAT_MAX = 0.10
+FLAT_ETA_ABS = 0.02
+TUNABILITY_CLAIM = 35.0          # the paper: E_app tunable over more than 35 times by the pretension
+
+
+@dataclass
+class Judgement:
+    trend: str                   # the seed's statement
+    source: str                  # where the seed states it
+    tables: tuple[str, ...]      # the sweep tables it reads
+    rule: str                    # the rule in words
+    held: bool | None            # None: not judged (too few cases ran)
+    numbers: str                 # what the rule saw
+
+    @property
+    def verdict(self) -> str:
+        return {True: "held", False: "not held", None: "not judged"}[self.held]
+
+
+def _series(df: pd.DataFrame, x: str, y: str) -> tuple[np.ndarray, np.ndarray]:
+    ok = df[df["status"] == "ok"].copy()
+    ok[x] = pd.to_numeric(ok[x], errors="coerce")
+    ok[y] = pd.to_numeric(ok[y], errors="coerce")
+    ok = ok.dropna(subset=[x, y]).sort_values(x)
+    return ok[x].to_numpy(float), ok[y].to_numpy(float)
+
+
+def _fmt(x: np.ndarray, y: np.ndarray, xname: str, yname: str) -> str:
+    return f"{yname} at {xname} " + ", ".join(f"{a:g}: {b:.4g}" for a, b in zip(x, y))
+
+
+def monotone(y: np.ndarray, sign: int) -> tuple[bool, float]:
+    """Does y move by more than RISE_MIN from first to last in direction ``sign`` (+1 rise, -1 fall),
+    with no step against it larger than STEP_TOL?  Returns (held, relative change first -> last)."""
+    change = (y[-1] - y[0]) / abs(y[0]) if y[0] else np.inf * np.sign(y[-1])
+    steps = np.diff(y) / np.maximum(np.abs(y[:-1]), 1e-300)
+    against = (steps * sign).min() if len(steps) else 0.0
+    return bool(change * sign > RISE_MIN and against >= -STEP_TOL), float(change)
+
+
+def spread(y: np.ndarray) -> float:
+    return float((y.max() - y.min()) / abs(y.mean())) if len(y) and y.mean() else float("nan")
+
+
+def _need(n: int, *series) -> str | None:
+    got = min(len(s[0]) for s in series)
+    return None if got >= n else f"only {got} case(s) ran ok (the rule needs {n})"
+
+
+# --------------------------------------------------------------------------
+# the rules; each takes {table name: results DataFrame}
+# --------------------------------------------------------------------------
+
+def _friction_40(r):
+    df = r["fig_s26a_friction_a40"]
+    se, sh = _series(df, "friction.bead_bead", E), _series(df, "friction.bead_bead", ETA)
+    miss = _need(2, se, sh)
+    if miss:
+        return None, miss
+    (he, ce), (hh, ch) = monotone(se[1], +1), monotone(sh[1], +1)
+    return he and hh, (f"{_fmt(*se, 'mu', 'E_app MPa')} ({ce:+.1%}); {_fmt(*sh, 'mu', 'eta')} ({ch:+.1%})")
+
+
+def _friction_90(r):
+    df = r["fig_s27a_friction_a90"]
+    se, sh = _series(df, "friction.bead_bead", E), _series(df, "friction.bead_bead", ETA)
+    miss = _need(2, se, sh)
+    if miss:
+        return None, miss
+    s_e, d_eta = spread(se[1]), float(sh[1].max() - sh[1].min())
+    held = s_e < FLAT_MAX and (spread(sh[1]) < FLAT_MAX or d_eta < FLAT_ETA_ABS)
+    return held, f"{_fmt(*se, 'mu', 'E_app MPa')} (spread {s_e:.1%}); {_fmt(*sh, 'mu', 'eta')} (range {d_eta:.3f})"
+
+
+def _edge(r):
+    a40, a90 = r["fig_s26b_edge_radius_a40"], r["fig_s27b_edge_radius_a90"]
+    s40, s90 = _series(a40, "bead.edge_radius_mm", E), _series(a90, "bead.edge_radius_mm", E)
+    miss = _need(2, s40, s90)
+    if miss:
+        return None, miss
+    (h40, c40), (h90, c90) = monotone(s40[1], -1), monotone(s90[1], -1)
+    # "far less pronounced at 90 deg": the 90 deg fall over its sweep is under half the 40 deg one
+    stronger = abs(c40) > 2 * abs(c90)
+    held = h40 and (h90 or abs(c90) <= RISE_MIN) and stronger
+    return held, (f"40 deg: {_fmt(*s40, 'Rp mm', 'E_app MPa')} ({c40:+.1%}); "
+                  f"90 deg: {_fmt(*s90, 'Rp mm', 'E_app MPa')} ({c90:+.1%})")
+
+
+def _edge_loop(r):
+    s = _series(r["fig_s26b_edge_radius_a40"], "bead.edge_radius_mm", W_D)
+    miss = _need(2, s)
+    if miss:
+        return None, miss
+    return spread(s[1]) < FLAT_MAX, f"{_fmt(s[0], s[1] * 1e3, 'Rp mm', 'W_D mJ')} (spread {spread(s[1]):.1%})"
+
+
+def _modulus(r):
+    x, y = _series(r["fig_s26c_modulus_a40"], "bead.youngs_modulus_GPa", E)
+    miss = _need(3, (x, y))
+    if miss:
+        return None, miss
+    rises, change = monotone(y, +1)
+    # saturating: the gain per decade of modulus shrinks from the first step to the last
+    per_decade = np.diff(np.log(y)) / np.diff(np.log10(x))
+    saturating = bool(per_decade[-1] < per_decade[0])
+    return rises and saturating, (f"{_fmt(x, y, 'E GPa', 'E_app MPa')} ({change:+.1%}); d ln(E_app) per decade: "
+                                  + ", ".join(f"{v:.3f}" for v in per_decade))
+
+
+def _stiffer_with(table: str, key: str, xlabel: str) -> Callable:
+    """The rule "E_app rises with ``key``" on ``table``."""
+    def rule(r):
+        x, y = _series(r[table], key, E)
+        miss = _need(2, (x, y))
+        if miss:
+            return None, miss
+        held, change = monotone(y, +1)
+        return held, f"{_fmt(x, y, xlabel, 'E_app MPa')} ({change:+.1%})"
+    return rule
+
+
+def _tunability(r):
+    df = r["fig_s38_pretension_a40"]
+    x, y = _series(df, "test.pretension_N", E)
+    miss = _need(2, (x, y))
+    if miss:
+        return None, miss
+    ratio = float(y.max() / y.min()) if y.min() > 0 else float("inf")
+    failed = df[df["status"] != "ok"]["case"].tolist()
+    return ratio > TUNABILITY_CLAIM, (f"E_app {y.min():.4g} MPa (T {x[np.argmin(y)]:g} N) to {y.max():.4g} MPa "
+                                      f"(T {x[np.argmax(y)]:g} N): x{ratio:.2f}"
+                                      + (f"; not run ok: {', '.join(failed)}" if failed else ""))
+
+
+def _cone_angle(r):
+    df = r["fig_s20_cone_angle"]
+    sh, sf = _series(df, "bead.cone_angle_deg", ETA), _series(df, "bead.cone_angle_deg", FRICTION)
+    have = set(sh[0]) & set(sf[0])
+    if not {40.0, 90.0} <= have:
+        return None, "needs the 40 and 90 deg cases ok"
+    eta = dict(zip(*sh))
+    fr = dict(zip(*sf))
+    ratio = fr[40.0] / fr[90.0] if fr[90.0] > 0 else float("inf")
+    # the seed: 0.013 J of friction at 40 deg against 0.001 J at 90 deg; "well above" = more than 3 times
+    return eta[40.0] > eta[90.0] and ratio > 3, (f"{_fmt(*sh, 'alpha deg', 'eta')}; friction 40 deg "
+                                                 f"{fr[40.0] * 1e3:.3g} mJ, 90 deg {fr[90.0] * 1e3:.3g} mJ (x{ratio:.1f})")
+
+
+@dataclass
+class Trend:
+    trend: str
+    source: str
+    tables: tuple[str, ...]
+    rule: str
+    judge: Callable
+
+
+TRENDS = (
+    Trend("40 deg: stiffness and loss factor rise with bead-bead friction", "Text S2, Fig. S26a",
+          ("fig_s26a_friction_a40",), "E_app and eta each rise > 5 % from mu 0.10 to 0.20, no step back > 3 %",
+          _friction_40),
+    Trend("90 deg: bead-bead friction has a negligible effect", "Text S2, Fig. S27a", ("fig_s27a_friction_a90",),
+          "E_app spread < 10 %; eta spread < 10 % or < 0.02", _friction_90),
+    Trend("smaller edge radius is stiffer, strongly at 40 deg, weakly at 90 deg", "Text S2, Figs. S26b, S27b",
+          ("fig_s26b_edge_radius_a40", "fig_s27b_edge_radius_a90"),
+          "E_app falls > 5 % with Rp at 40 deg (90 deg: falls, or within 5 %), and the 40 deg fall is over twice the 90 deg one",
+          _edge),
+    Trend("40 deg: the loop area is roughly unchanged by the edge radius", "Text S2, Fig. S26b",
+          ("fig_s26b_edge_radius_a40",), "W_D spread < 10 %", _edge_loop),
+    Trend("higher bead modulus is stiffer, approaching an upper limit", "Text S2, Fig. S26c", ("fig_s26c_modulus_a40",),
+          "E_app rises > 5 %; its gain per decade of modulus is smaller in the last step than in the first", _modulus),
+    Trend("longer beads make a stiffer beam (150 mm unfixed)", "Text S10, Figs. S35-S36", ("fig_s36_bead_length_a40",),
+          "E_app rises > 5 % from 10 to 50 mm beads, no step back > 3 %",
+          _stiffer_with("fig_s36_bead_length_a40", "bead.length_mm", "L mm")),
+    Trend("higher pretension is stiffer", "Fig. S38 (FE), Fig. S8 (experiment)", ("fig_s38_pretension_a40",),
+          "E_app rises > 5 % with the pretension, no step back > 3 %",
+          _stiffer_with("fig_s38_pretension_a40", "test.pretension_N", "T N")),
+    Trend("E_app is tunable over more than 35 times by the pretension", "the paper's main text", ("fig_s38_pretension_a40",),
+          "max/min of E_app over the pretension sweep > 35", _tunability),
+    Trend("concavo-convex beads dissipate by friction, flat ones hardly", "Text S1 (0.013 J vs 0.001 J), Fig. S23",
+          ("fig_s20_cone_angle",), "eta(40) > eta(90) and friction energy(40) > 3 x friction energy(90)", _cone_angle),
+)
+
+
+def judge(results: dict[str, pd.DataFrame]) -> list[Judgement]:
+    """Every trend whose tables are among ``results`` (table name -> results.csv as a DataFrame)."""
+    out = []
+    for t in TRENDS:
+        if not all(name in results for name in t.tables):
+            continue
+        held, numbers = t.judge(results)
+        out.append(Judgement(t.trend, t.source, t.tables, t.rule, held, numbers))
+    return out
