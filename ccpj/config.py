@@ -100,8 +100,10 @@ SCHEMA: tuple[Param, ...] = (
           "unload after loading (false: load only)"),
     # -- numerics ------------------------------------------------------------
     Param("numerics.resolution", str, "default", "-", "issue 2", "probe / facet / string resolution preset", choices=RESOLUTIONS),
-    Param("numerics.edge_probe_radius_mm", float, 0.2, "mm",
-          "issue 10: ccpj/contact_layout.py (EDGE_PROBE_MIN_RADIUS); the geometric overlap limit is a share of it",
+    Param("numerics.edge_probe_radius_mm", float, 0.3, "mm",
+          "issue 10: ccpj/contact_layout.py (EDGE_PROBE_MIN_RADIUS); the geometric overlap limit (half of it) must "
+          "exceed the resin's elastic approach under an edge at 120 N (0.100 mm measured at 40 deg, fast, 23.9 N "
+          "on one probe: 0.2 mm stopped that cycle at 7.5 mm)",
           "smallest radius of the edge-probe spheres (geometry only: their stiffness is set per probe)",
           bounds=(0.0, 1.0, False, True)),
     Param("numerics.timestep_safety", float, 0.8, "-",

@@ -62,9 +62,10 @@ from ccpj.bead_geometry import BeadGeometry, fillet
 # (the stiffness is set per probe), and the acceptance stops a run when a probe overlaps more than half its
 # radius (past its radius the sphere's centre crosses the facet and the contact normal flips): with the
 # 0.05 mm edges of the seed a 0.05 mm sphere could take 0.025 mm, while the resin's elastic approach under an
-# edge reaches 0.03-0.05 mm at 50 N (issue 10).  A larger sphere seated on the same corner touches at the
-# same point; its contact point moves by its radius x the joint's tilt.
-EDGE_PROBE_MIN_RADIUS = 0.2e-3
+# edge reaches 0.03-0.05 mm at 50 N and 0.10 mm at 120 N (40 deg, 23.9 N on one edge probe, issue 10), so a
+# 0.2 mm sphere stopped the 120 N cycle and 0.3 mm is the default.  A larger sphere seated on the same corner
+# touches at the same point; its contact point moves by its radius x the joint's tilt.
+EDGE_PROBE_MIN_RADIUS = 0.3e-3
 SHARP_EDGE_RADIUS = 0.02e-3       # m: a sharp edge (Rp = 0) is a 0.02 mm fillet
 SURFACE_PROBE_MIN_RADIUS = 0.1e-3  # m, for the same reason (near the bore the band triangles are small)
 GUIDE_RADIUS = 0.15e-3            # m
