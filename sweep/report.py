@@ -53,7 +53,7 @@ def figure(name: str, df: pd.DataFrame, out: Path) -> str | None:
     for ax, (col, label) in zip(axes, FIGURES):
         if col not in ok.columns:
             continue
-        for gval, g in (ok.groupby(groups) if groups else [(None, ok)]):
+        for gval, g in (ok.groupby(groups[0] if len(groups) == 1 else groups) if groups else [(None, ok)]):
             g = g.sort_values(x)
             lab = None if gval is None else ", ".join(f"{k} = {v}" for k, v in zip(groups, gval if isinstance(gval, tuple) else (gval,)))
             ax.plot(g[x], g[col], "o-", label=lab)
