@@ -7,6 +7,8 @@
 #   ./run_all.sh --screenshot   also render reports/index.png with headless Chromium
 #                               (installs Debian's chromium if it is missing)
 #   ./run_all.sh --no-sweeps    skip the seed's parametric sweeps (sweep/tables/, on Dask)
+#   ./run_all.sh --no-discrepancy  skip the discrepancy workflow's study (hidden effects, Table S2;
+#                               about 40 min at fast resolution; not part of --quick)
 # The sweeps run every row of sweep/tables/*.csv at default resolution (hours
 # on 2 cores); --quick runs the rows marked quick at fast resolution.
 set -uo pipefail
@@ -14,14 +16,15 @@ here="$(cd "$(dirname "$0")" && pwd)"
 cd "$here"
 "$here/install_deps.sh" || exit 1
 PY=/usr/bin/python3.11
-quick=""; force=""; screenshot=""; sweeps=1
+quick=""; force=""; screenshot=""; sweeps=1; disc=1
 for a in "$@"; do
   case "$a" in
     --quick) quick="--quick" ;;
     --force) force="--force" ;;
     --screenshot) screenshot=1 ;;
     --no-sweeps) sweeps="" ;;
-    *) echo "run_all.sh: unknown option '$a' (allowed: --quick, --force, --screenshot, --no-sweeps)" >&2; exit 2 ;;
+    --no-discrepancy) disc="" ;;
+    *) echo "run_all.sh: unknown option '$a' (allowed: --quick, --force, --screenshot, --no-sweeps, --no-discrepancy)" >&2; exit 2 ;;
   esac
 done
 runs="runs"; [[ -n "$quick" ]] && runs="runs/quick"
@@ -36,6 +39,11 @@ study_rc=$?
 if [[ -n "$sweeps" ]]; then
   echo "== parametric sweeps ($runs/sweeps, Dask local cluster)"
   $PY -m sweep.studies $quick $force --out "$runs/sweeps" || exit 1
+fi
+
+if [[ -n "$disc" && -z "$quick" ]]; then
+  echo "== discrepancy workflow study ($runs/discrepancy)"
+  $PY -m discrepancy.study --out "$runs/discrepancy" || exit 1
 fi
 
 echo "== metrics"

@@ -3,7 +3,9 @@
 Apparent bending modulus (cantilever formula):
     E_app = k a^3 / (3 I)
 k: least-squares slope of the loading branch over its first ``window`` of the
-maximum travel (default 10 %, like the tangent modulus of ASTM D790); a: lever
+maximum travel (default 10 %, like the tangent modulus of ASTM D790), fitted
+on a uniform grid of that window (the curve interpolated), so that how densely
+a stretch was sampled does not weigh it; a: lever
 arm from the front edge of the fixed bead's outer cylinder to the indenter
 (default 10 x 15 - 7.5 = 142.5 mm, Text S10); I = pi (Do^4 - Di^4) / 64.
 
@@ -22,6 +24,9 @@ import numpy as np
 from ccpj.config import ConfigError
 
 LOSS_FACTOR_CONVENTION = "W_D/(pi*W_S)"
+# bumped when a definition changes, so that cached metrics.json files are recomputed (2: the initial slope is
+# fitted on a uniform grid of its window, not on the samples)
+METRICS_VERSION = 2
 MIN_POINTS = 5
 
 
@@ -85,11 +90,16 @@ def initial_slope(curve: Curve, window: float = 0.1) -> float:
     if not 0 < window <= 1:
         raise ConfigError(f"slope window = {window}: must be in (0, 1]")
     d, f = curve.branch(True)
-    sel = d <= d[0] + window * (curve.max_displacement - d[0])
+    end = d[0] + window * (curve.max_displacement - d[0])
+    sel = d <= end
     if sel.sum() < 3:
         raise ConfigError(f"slope window = {window}: only {int(sel.sum())} loading points fall in the first "
                           f"{window * 100:.0f} % of the travel; at least 3 are needed (widen it or sample finer)")
-    k, _ = np.polyfit(d[sel], f[sel], 1)
+    # the fit is over the travel, not over the samples: on a uniform grid of the window, so that a curve
+    # sampled densely somewhere (a simulation's ramp, an instrument's burst) weighs that stretch no more
+    order = np.argsort(d, kind="stable")
+    grid = np.linspace(d[0], end, max(50, int(sel.sum())))
+    k, _ = np.polyfit(grid, np.interp(grid, d[order], f[order]), 1)
     return float(k)
 
 

@@ -94,7 +94,7 @@ def run_dir_metrics(run: Path, cfg_path: Path | None, window: float) -> dict:
         if "string_tension_N" in df.columns else float("nan"),
         "initial_tension_N": col("string_tension_N", df.iloc[0]),
         "energy_terms_at": "bead/string elastic energies: change from the start of loading to the maximum travel",
-        "source": str(curve_path), "config_hash": record.get("config_hash"),
+        "source": str(curve_path), "config_hash": record.get("config_hash"), "metrics_version": M.METRICS_VERSION,
     })
     return out
 

@@ -184,7 +184,21 @@ def _table_html(df: pd.DataFrame) -> str:
 
 
 
-def write_report(runs, out: Path, sweeps: Path | None = None) -> Path:
+def discrepancy_section(study: Path, out: Path) -> str:
+    """The discrepancy workflow's study (discrepancy/study.py): one row per case, a link to its report."""
+    import os
+    df = pd.read_csv(study / "study.csv")
+    links = []
+    for case in df["case"]:
+        rep = study / case / "result" / "report.html"
+        links.append(f"<a href='{html.escape(os.path.relpath(rep, out))}'>report</a>" if rep.is_file() else "-")
+    df = df.assign(report=links)
+    body = df.to_html(index=False, float_format=lambda x: f"{x:.3g}", na_rep="-", border=0, classes="t", escape=False)
+    return (f"<h2>Discrepancy workflow: hidden effects and the seed's Table S2 ({html.escape(str(study))})</h2>"
+            f"<div class='wide'>{body}</div>")
+
+
+def write_report(runs, out: Path, sweeps: Path | None = None, discrepancy: Path | None = None) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     figs = [f for f in (figure_loops(runs, out), figure_tension(runs, out)) if f]
     figs += [f for f in (figure_energy(r, out) for r in runs) if f]
@@ -211,6 +225,8 @@ def write_report(runs, out: Path, sweeps: Path | None = None) -> Path:
     if sweeps is not None and sweeps.is_dir():
         from sweep.report import section
         parts.append(section(sweeps, out))
+    if discrepancy is not None and (discrepancy / "study.csv").is_file():
+        parts.append(discrepancy_section(discrepancy, out))
     parts.append("<h2>Resolved configurations and versions</h2>")
     for r in runs:
         rec = r["record"]
@@ -229,10 +245,12 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=Path("reports"))
     ap.add_argument("--sweeps", type=Path, help="folder of sweeps (<table>/results.csv) to report with their "
                                                  "trends (default: RUNS/sweeps when it exists)")
+    ap.add_argument("--discrepancy", type=Path, help="the discrepancy study's folder (default: RUNS/discrepancy)")
     args = ap.parse_args(argv)
     sweeps = args.sweeps or args.runs / "sweeps"
-    runs = load_runs(args.runs, skip=sweeps)
-    print(f"report: {write_report(runs, args.out, sweeps)} ({len(runs)} runs"
+    disc = args.discrepancy or args.runs / "discrepancy"
+    runs = [r for r in load_runs(args.runs, skip=sweeps) if disc.resolve() not in r["dir"].resolve().parents]
+    print(f"report: {write_report(runs, args.out, sweeps, disc)} ({len(runs)} runs"
           + (f", sweeps of {sweeps}" if sweeps.is_dir() else "") + ")")
     return 0
 

@@ -84,7 +84,9 @@ def run_case(root: str, python: str, name: str, overrides: list, base_config, ou
             metrics_path = out_dir / "metrics.json"
             import json
             metrics = json.loads(metrics_path.read_text()) if metrics_path.is_file() else {}
-            if not row["skipped"] or metrics.get("config_hash") != row["config_hash"]:
+            from ccpj.metrics import METRICS_VERSION
+            if (not row["skipped"] or metrics.get("config_hash") != row["config_hash"]
+                    or metrics.get("metrics_version") != METRICS_VERSION):
                 from postprocess.metrics import run_dir_metrics
                 metrics = run_dir_metrics(out_dir, None, 0.1)
                 write_json(metrics_path, metrics)

@@ -34,7 +34,7 @@ PY = "/usr/bin/python3.11"
 cloudpickle.register_pickle_by_value(case_module)
 
 # metrics.json entries that are bookkeeping, not figures (results.csv has config_hash already)
-_NOT_FIGURES = ("source", "config_hash", "energy_terms_at")
+_NOT_FIGURES = ("source", "config_hash", "energy_terms_at", "metrics_version")
 
 
 @dataclass

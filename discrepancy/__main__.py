@@ -1,0 +1,102 @@
+"""Run the discrepancy workflow on a folder of measured data.
+
+    /usr/bin/python3.11 -m discrepancy --measured DIR --out OUT [--config BASE.toml] [--effects a,b,...]
+        [--max-runs N] [--resolution fast|default|fine] [--grid-points 3] [--cache DIR]
+        [--workers N | --scheduler ADDRESS]
+
+Writes OUT/discrepancy.json (verdict, named effect, calibrated parameters, the
+gap before and after per condition and feature, the ranking of every
+candidate, the runs), OUT/model.toml (the base configuration with the named
+effect added) and OUT/report.html.  Model runs are cached by configuration
+hash in --cache (default OUT/runs): a rerun costs nothing.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from ccpj import config as C  # noqa: E402
+from ccpj.cli import run_main  # noqa: E402
+from ccpj.io import write_json, write_text  # noqa: E402
+
+
+def main(argv=None) -> int:
+    from discrepancy import effects as EF
+    from discrepancy import workflow as W
+    from discrepancy.features import known_quantities
+    from discrepancy.measured import read_measured
+    from discrepancy.model import Model
+    from discrepancy.report import write_report
+    from sweep.__main__ import check_cluster_options
+    from sweep.runner import print_flush, start_client
+
+    ap = argparse.ArgumentParser(prog="python3 -m discrepancy", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--measured", type=Path, required=True, help="folder of condition folders")
+    ap.add_argument("--out", type=Path, required=True)
+    ap.add_argument("--config", type=Path, help="base configuration (TOML) of the model")
+    ap.add_argument("--effects", help=f"candidates, comma-separated (default all: {','.join(EF.LIBRARY)})")
+    ap.add_argument("--max-runs", type=int, help="at most this many model runs (fewer grid points if needed)")
+    ap.add_argument("--resolution", choices=C.RESOLUTIONS, help="numerics.resolution of every model run")
+    ap.add_argument("--grid-points", type=int, default=W.GRID_POINTS, help="calibration runs per candidate and condition")
+    ap.add_argument("--cache", type=Path, help="folder of cached model runs (default OUT/runs)")
+    ap.add_argument("--workers", type=int, help="local cluster: runs at once (default: the machine's cores)")
+    ap.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://host:8786")
+    args = ap.parse_args(argv)
+    args.dashboard = None
+    check_cluster_options(args)
+    if args.config is not None and not args.config.is_file():
+        raise C.ConfigError(f"--config {args.config}: no such file")
+    if args.grid_points < 2:
+        raise C.ConfigError(f"--grid-points {args.grid_points}: at least 2")
+    effects = EF.select([e.strip() for e in args.effects.split(",") if e.strip()] if args.effects else None)
+    conditions = read_measured(args.measured, known_quantities())
+    extra = [f"numerics.resolution={args.resolution}"] if args.resolution else []
+    grid = args.grid_points
+    if args.max_runs is not None:
+        def needed(g):
+            return W.runs_needed(len(conditions), len(effects), g)
+        while grid > 2 and needed(grid) > args.max_runs:
+            grid -= 1
+        if needed(grid) > args.max_runs:
+            raise C.ConfigError(f"--max-runs {args.max_runs}: {len(conditions)} condition(s) and {len(effects)} "
+                                f"candidate(s) need at least {needed(grid)} runs (2 grid points each); "
+                                f"allow more runs or name fewer --effects")
+    args.out.mkdir(parents=True, exist_ok=True)
+    client, cluster = start_client(args.scheduler, args.workers)
+    try:
+        model = Model(client, args.cache or args.out / "runs", args.config, extra, print_flush)
+        # every condition's configuration must load before anything runs
+        for c in conditions:
+            model.config(c)
+        result = W.run(conditions, effects, model, grid, print_flush)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    base_cfg = C.load(args.config, extra)
+    named = result["named_effect"]
+    model_cfg = C.load(args.config, extra + (EF.LIBRARY[named].overrides(result["parameters"][EF.LIBRARY[named].key]["value"])
+                                             if named else []))
+    result["runs"] = [{"config_hash": h, "folder": f} for h, f in sorted(model.runs.items())]
+    result["grid_points"] = grid
+    result["effects"] = [e.name for e in effects]
+    result["measured_folder"] = str(args.measured)
+    result["conditions"] = {c.name: {"settings": c.settings, "curves": c.curve_files,
+                                     "summary": sorted(c.summary)} for c in conditions}
+    result["base_config_hash"] = C.config_hash(base_cfg)
+    del result["candidates"]
+    write_text(args.out / "model.toml", "# base configuration" + (f" with {named} added by the discrepancy workflow"
+                                                                  if named else " (no effect named)") + "\n"
+               + C.to_toml(model_cfg))
+    write_json(args.out / "discrepancy.json", result)
+    write_report(result, conditions, model, args.out)
+    print_flush(f"discrepancy: {result['verdict']}" + (f": {named}" if named else "") + f" ({result['reason']}); "
+                f"gap {result['gap_norm_before']:.3g} -> {result['gap_norm_after']:.3g}; {args.out / 'discrepancy.json'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(run_main(main))

@@ -1,0 +1,74 @@
+"""The effect library: each candidate effect is one small module here that
+defines ``EFFECT`` (an ``Effect``): its name, the configuration key it sets,
+the key's unit and physical bounds, and its off value (the base
+configuration's own value, which leaves today's model unchanged).  A new
+effect is one new file; this package finds it.
+
+Effects the workflow names but the model cannot run yet are in PLANNED with
+the reason; asking for one is refused in one line.
+"""
+from __future__ import annotations
+
+import importlib
+import pkgutil
+from dataclasses import dataclass
+
+from ccpj import config as C
+
+
+@dataclass(frozen=True)
+class Effect:
+    name: str
+    key: str                      # the configuration key the effect sets
+    bounds: tuple[float, float]   # physical range of the key, in its unit
+    log_scale: bool               # calibrate on a log scale (a modulus), else linear
+    meaning: str
+    source: str                   # where the bounds come from
+
+    @property
+    def unit(self) -> str:
+        return C.PARAMS[self.key].unit
+
+    def off_value(self, base_cfg: dict) -> float:
+        return float(C.get(base_cfg, self.key))
+
+    def overrides(self, value: float) -> list[str]:
+        return [f"{self.key}={value:.4g}"]
+
+    def grid(self, n: int) -> list[float]:
+        """n calibration points over the bounds (ends included)."""
+        import numpy as np
+        lo, hi = self.bounds
+        pts = np.geomspace(lo, hi, n) if self.log_scale else np.linspace(lo, hi, n)
+        return [float(f"{p:.4g}") for p in pts]
+
+
+PLANNED = {
+    "string_hysteresis": "the hysteretic string law of issue 11 (string.axial_law = hysteretic) is not in the model yet",
+    "initial_misalignment": "beads that start imperfectly seated are not in the model yet",
+}
+
+
+def _discover() -> dict[str, Effect]:
+    lib = {}
+    for mod in pkgutil.iter_modules(__path__):
+        effect = getattr(importlib.import_module(f"{__name__}.{mod.name}"), "EFFECT", None)
+        if isinstance(effect, Effect):
+            lib[effect.name] = effect
+    return dict(sorted(lib.items()))
+
+
+LIBRARY = _discover()
+
+
+def select(names: list[str] | None) -> list[Effect]:
+    if not names:
+        return list(LIBRARY.values())
+    out = []
+    for n in names:
+        if n in PLANNED:
+            raise C.ConfigError(f"--effects {n}: {PLANNED[n]}; allowed now: {', '.join(LIBRARY)}")
+        if n not in LIBRARY:
+            raise C.ConfigError(f"--effects {n}: no such effect; allowed: {', '.join(LIBRARY)}")
+        out.append(LIBRARY[n])
+    return out

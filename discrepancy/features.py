@@ -1,0 +1,168 @@
+"""Features of a force-travel curve that tell the model's missing effects apart,
+and the uncertainty of each.
+
+Scalar features (names as in metrics.json where metrics.json has them):
+apparent_bending_modulus_MPa (initial slope), secant stiffness at 25, 50 and
+100 % of the travel, peak_force_N, force_at_max_displacement_N, W_D_J (loop
+area), loss_factor, residual_displacement_mm, unloading_stiffness_N_per_mm
+(slope over the first 10 % of the unloading travel), toe_length_mm (the soft
+start: where the line through the loading points from 20 % of the peak force
+to where the force first reaches 50 % of it meets F = 0, from the first loading point; 0 for a curve that is
+straight from the origin, positive for a soft start, negative for a stiff one).
+Curve features: the loading and the unloading force at 10, 20, ..., 100 % of
+the travel; each set weighs as one feature in the gap (they are ten readings
+of one curve, strongly correlated).
+
+Uncertainty of a measured feature (its sigma), the first that applies:
+* the scatter (standard deviation, ddof = 1) of its value over the repeats,
+  when there are at least two: a model predicts one beam, and a new beam
+  differs from the mean by that scatter;
+* the std of summary.csv;
+* DEFAULT_RELATIVE (5 %) of the value: the seed's repeats scatter by about that
+  much (the shaded bands of Figs. S2, S8, S39; the seed prints no number);
+each at least its FLOOR (a load cell's 0.02 N, an encoder's 0.05 mm, 0.02 on
+the loss factor).  The model's own reproducibility, MODEL_RELATIVE = 3 % (the
+tolerance issue 10 sets for halving the speed or the time step), is added in
+quadrature, so that no gap is claimed inside the model's numerical scatter.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ccpj import config as C
+from ccpj import metrics as M
+from ccpj.metrics import Curve
+
+GRID = tuple(round(0.1 * i, 1) for i in range(1, 11))
+DEFAULT_RELATIVE = 0.05
+MODEL_RELATIVE = 0.03
+REPEAT_FLOOR_RELATIVE = 0.01
+
+
+@dataclass(frozen=True)
+class Feature:
+    name: str
+    unit: str
+    floor: float          # smallest sigma, in the feature's unit
+    weight: float = 1.0
+
+
+_SCALARS = [
+    Feature("apparent_bending_modulus_MPa", "MPa", 1.0),
+    Feature("secant_stiffness_25pct_N_per_mm", "N/mm", 0.005),
+    Feature("secant_stiffness_50pct_N_per_mm", "N/mm", 0.005),
+    Feature("secant_stiffness_100pct_N_per_mm", "N/mm", 0.005),
+    Feature("peak_force_N", "N", 0.02),
+    Feature("force_at_max_displacement_N", "N", 0.02),
+    Feature("W_D_J", "J", 2e-5),
+    Feature("loss_factor", "-", 0.02),
+    Feature("residual_displacement_mm", "mm", 0.05),
+    Feature("unloading_stiffness_N_per_mm", "N/mm", 0.01),
+    Feature("toe_length_mm", "mm", 0.05),
+]
+_CURVES = [Feature(f"loading_force_N_at_{int(g * 100)}pct", "N", 0.02, 1.0 / len(GRID)) for g in GRID] + \
+          [Feature(f"unloading_force_N_at_{int(g * 100)}pct", "N", 0.02, 1.0 / len(GRID)) for g in GRID]
+FEATURES = {f.name: f for f in _SCALARS + _CURVES}
+
+
+def _interp_branch(d: np.ndarray, f: np.ndarray, x: float) -> float:
+    order = np.argsort(d)
+    return float(np.interp(x, d[order], f[order]))
+
+
+def curve_features(curve: Curve, cfg: dict) -> dict:
+    """Every feature of one curve that it has (an unloading branch is needed for the loop features)."""
+    from postprocess.metrics import curve_metrics
+    m = curve_metrics(curve, cfg)
+    out = {}
+    if "apparent_bending_modulus_MPa" in m:
+        out["apparent_bending_modulus_MPa"] = m["apparent_bending_modulus_MPa"]
+    out["peak_force_N"] = m["peak_force_N"]
+    out["force_at_max_displacement_N"] = m["force_at_max_displacement_N"]
+    dl, fl = curve.branch(True)
+    dmax = curve.max_displacement
+    for pct in (25, 50, 100):
+        x = pct / 100 * dmax
+        out[f"secant_stiffness_{pct}pct_N_per_mm"] = _interp_branch(dl, fl, x) / (x * 1e3)
+    for g in GRID:
+        out[f"loading_force_N_at_{int(g * 100)}pct"] = _interp_branch(dl, fl, g * dmax)
+    peak = float(fl.max())
+    # the initial rise only: up to where the force first reaches half the peak (a 90 deg beam snaps later)
+    rise = np.arange(len(fl)) <= int(np.argmax(fl >= 0.5 * peak))
+    sel = rise & (fl >= 0.2 * peak)
+    if sel.sum() >= 2 and np.ptp(dl[sel]) > 0:
+        k, b = np.polyfit(dl[sel], fl[sel], 1)
+        if k > 0:
+            out["toe_length_mm"] = (-b / k - dl[0]) * 1e3
+    if "W_D_J" in m:
+        out["W_D_J"] = m["W_D_J"]
+        out["loss_factor"] = m["loss_factor"]
+        out["residual_displacement_mm"] = m["residual_displacement_mm"]
+        du, fu = curve.branch(False)
+        top = du >= du[0] - 0.1 * dmax
+        if top.sum() >= 3 and np.ptp(du[top]) > 0:
+            out["unloading_stiffness_N_per_mm"] = float(np.polyfit(du[top], fu[top], 1)[0]) * 1e-3
+        for g in GRID:
+            out[f"unloading_force_N_at_{int(g * 100)}pct"] = _interp_branch(du, fu, g * dmax)
+    return {k: float(v) for k, v in out.items() if v is not None and math.isfinite(v)}
+
+
+def measured_features(curves: list[Curve], summary: dict, cfg: dict) -> dict:
+    """feature -> (value, sigma) of a measured condition; the summary's value wins for the quantities it gives."""
+    per_curve = [curve_features(c, cfg) for c in curves]
+    out = {}
+    for name, feat in FEATURES.items():
+        vals = [p[name] for p in per_curve if name in p]
+        if name in summary:
+            value, std = summary[name]
+            sigma = std if math.isfinite(std) and std > 0 else DEFAULT_RELATIVE * abs(value)
+        elif len(vals) >= 2:
+            value = float(np.mean(vals))
+            sigma = max(float(np.std(vals, ddof=1)), REPEAT_FLOOR_RELATIVE * abs(value))
+        elif len(vals) == 1:
+            value, sigma = vals[0], DEFAULT_RELATIVE * abs(vals[0])
+        else:
+            continue
+        out[name] = (value, max(sigma, feat.floor))
+    return out
+
+
+def compare(measured: dict, model: dict) -> dict:
+    """feature -> {measured, model, difference, sigma, z, weight} for the features both have."""
+    out = {}
+    for name, (value, sigma_m) in measured.items():
+        if name not in model:
+            continue
+        sigma = math.hypot(sigma_m, MODEL_RELATIVE * abs(model[name]))
+        diff = model[name] - value
+        out[name] = {"measured": value, "model": model[name], "difference": diff, "sigma": sigma,
+                     "z": diff / sigma, "weight": FEATURES[name].weight}
+    return out
+
+
+def chi2(gaps: dict) -> tuple[float, float]:
+    """(weighted sum of z^2, weighted number of features) over {condition: compare(...)}."""
+    s = n = 0.0
+    for per in gaps.values():
+        for g in per.values():
+            s += g["weight"] * g["z"] ** 2
+            n += g["weight"]
+    return s, n
+
+
+def gap_norm(gaps: dict) -> float:
+    """RMS of z over the features (weighted): 1 means 'at the level of the uncertainty'."""
+    s, n = chi2(gaps)
+    return math.sqrt(s / n) if n else float("nan")
+
+
+def known_quantities() -> list[str]:
+    return list(FEATURES)
+
+
+def check_quantity(name: str) -> None:
+    if name not in FEATURES:
+        raise C.ConfigError(f"quantity {name!r}: allowed {', '.join(FEATURES)}")

@@ -1,0 +1,65 @@
+"""Model runs of the workflow: a condition's configuration, maybe with one
+effect's key set, run as a sweep case on Dask (sweep/runner.py) and cached by
+configuration hash under the cache folder (a rerun costs nothing), and the
+features of its curve."""
+from __future__ import annotations
+
+from pathlib import Path
+
+from ccpj import config as C
+from ccpj.io import read_run_record
+from discrepancy.features import curve_features
+from discrepancy.measured import Condition
+from sweep.runner import Job, run_jobs
+from sweep.table import Case
+
+
+class Model:
+    def __init__(self, client, cache: Path, base_config: Path | None, extra: list[str], progress=print):
+        self.client, self.cache, self.base = client, Path(cache), base_config
+        self.extra, self.progress = list(extra), progress
+        self.runs: dict[str, str] = {}           # config hash -> folder, every run used
+
+    def overrides(self, cond: Condition, effect_overrides: list[str] = ()) -> list[str]:
+        over = cond.overrides()
+        if cond.curves and "test.max_displacement_mm" not in cond.settings:
+            # the model travels as far as the measured curves did
+            travel = max(c.max_displacement for c in cond.curves) * 1e3
+            over.append(f"test.max_displacement_mm={travel:.4g}")
+        return over + self.extra + list(effect_overrides)
+
+    def config(self, cond: Condition, effect_overrides: list[str] = ()) -> dict:
+        return C.load(self.base, self.overrides(cond, effect_overrides))
+
+    def evaluate(self, points: list[tuple[Condition, list[str]]], label: str = "model") -> list[dict | None]:
+        """Features of every (condition, effect overrides) point; None where the run failed."""
+        jobs, cfgs = [], []
+        for cond, eff in points:
+            over = self.overrides(cond, eff)
+            cfg = C.load(self.base, over)
+            h = C.config_hash(cfg)
+            cfgs.append(cfg)
+            case = Case(h, dict(C.parse_override(o) for o in over), 0)
+            jobs.append(Job(case, self.cache / h, label, (), str(self.base) if self.base else None))
+        unique = {j.case.name: j for j in jobs}
+        results = run_jobs(list(unique.values()), self.client, progress=self.progress)
+        by_hash = dict(zip(unique, results))
+        out = []
+        for job, cfg in zip(jobs, cfgs):
+            res = by_hash[job.case.name]
+            self.runs[job.case.name] = str(job.out)
+            if res.get("status") != "ok":
+                out.append(None)
+                continue
+            out.append(run_features(job.out, cfg))
+        return out
+
+
+def run_features(folder: Path, cfg: dict) -> dict:
+    from postprocess.metrics import read_csv
+    curve = read_csv(Path(folder) / "curve.csv", "displacement_mm", "force_N", phase_col="phase")
+    return curve_features(curve, cfg)
+
+
+def run_ok(folder: Path) -> bool:
+    return read_run_record(folder).get("status") == "ok"

@@ -1,0 +1,87 @@
+"""OUT/report.html of the discrepancy workflow: for every condition the
+measured curves against the model before and after, the gap per feature
+before and after (z = difference over uncertainty), and the ranking."""
+from __future__ import annotations
+
+import html
+from pathlib import Path
+
+import matplotlib
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from ccpj import config as C  # noqa: E402
+from ccpj.io import save_figure, write_text  # noqa: E402
+
+
+def _model_curve(model, cond, overrides):
+    folder = model.cache / C.config_hash(model.config(cond, overrides))
+    path = folder / "curve.csv"
+    return pd.read_csv(path) if path.is_file() else None
+
+
+def figure_condition(result, cond, model, out: Path, after_overrides) -> str:
+    fig, (ax, az) = plt.subplots(1, 2, figsize=(11, 3.8), gridspec_kw={"width_ratios": [1.2, 1]})
+    for k, c in enumerate(cond.curves):
+        ax.plot(c.displacement * 1e3, c.force, color="0.45", lw=1, label="measured" if k == 0 else None)
+    before = _model_curve(model, cond, [])
+    if before is not None:
+        ax.plot(before["displacement_mm"], before["force_N"], color="tab:red", lw=1.4, label="model, before")
+    if after_overrides:
+        after = _model_curve(model, cond, after_overrides)
+        if after is not None:
+            ax.plot(after["displacement_mm"], after["force_N"], color="tab:blue", lw=1.4, label="model, after")
+    ax.set_xlabel("travel (mm)")
+    ax.set_ylabel("force (N)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    gb, ga = result["gap_before"][cond.name], result["gap_after"][cond.name]
+    names = [n for n in gb if "_at_" not in n]
+    y = range(len(names))
+    az.barh([i + 0.2 for i in y], [gb[n]["z"] for n in names], height=0.4, color="tab:red", label="before")
+    az.barh([i - 0.2 for i in y], [ga.get(n, {"z": 0})["z"] for n in names], height=0.4, color="tab:blue", label="after")
+    az.set_yticks(list(y), names, fontsize=7)
+    az.axvline(-2, color="0.6", ls=":")
+    az.axvline(2, color="0.6", ls=":")
+    az.set_xlabel("z = (model - measured) / uncertainty")
+    az.legend(fontsize=8)
+    fig.suptitle(f"{cond.name}", fontsize=10)
+    fig.tight_layout()
+    name = f"condition_{cond.name}.png"
+    save_figure(fig, out / name)
+    return name
+
+
+def write_report(result: dict, conditions, model, out: Path) -> Path:
+    from discrepancy.effects import LIBRARY
+    named = result["named_effect"]
+    after = LIBRARY[named].overrides(result["parameters"][LIBRARY[named].key]["value"]) if named else []
+    parts = ["<!doctype html><meta charset='utf-8'><title>CCPJ-DEM discrepancy</title>",
+             "<style>body{font-family:sans-serif;max-width:1150px;margin:2em auto;color:#222}table{border-collapse:collapse;"
+             "font-size:13px}td,th{padding:3px 8px;border-bottom:1px solid #ddd}img{max-width:100%}</style>",
+             f"<h1>Discrepancy: {html.escape(result['verdict'])}"
+             + (f": {html.escape(named)}" if named else "") + "</h1>",
+             f"<p>{html.escape(result['reason'])}</p>",
+             f"<p>gap norm (RMS z) before {result['gap_norm_before']:.3g}, after {result['gap_norm_after']:.3g} "
+             f"(shrink {result['shrink']:.1%}); measured data {html.escape(result['measured_folder'])}</p>"]
+    if named:
+        (key, p), = result["parameters"].items()
+        parts.append(f"<p>calibrated: <b>{html.escape(key)} = {p['value']:.4g} {html.escape(p['unit'])}</b> "
+                     f"(bounds {p['bounds'][0]:g} to {p['bounds'][1]:g})</p>")
+    rk = pd.DataFrame([{"candidate": r["name"], "parameters": ", ".join(f"{k} = {v['value']:.4g} {v['unit']}"
+                                                                         for k, v in r["parameters"].items()),
+                        "chi2": r["chi2"], "BIC": r["bic"], "gap norm": r["gap_norm"], "runs": r["runs"]}
+                       for r in result["ranking"]])
+    parts.append("<h2>Ranking (BIC = chi2 + k ln n)</h2>" + rk.to_html(index=False, float_format=lambda v: f"{v:.4g}"))
+    for cond in conditions:
+        fig = figure_condition(result, cond, model, out, after)
+        parts.append(f"<h2>{html.escape(cond.name)}</h2><p>{html.escape(str(cond.settings))}</p><img src='{fig}'>")
+        rows = [{"feature": n, "measured": g["measured"], "sigma": g["sigma"], "model before": g["model"],
+                 "z before": g["z"], "model after": result["gap_after"][cond.name].get(n, {}).get("model"),
+                 "z after": result["gap_after"][cond.name].get(n, {}).get("z")}
+                for n, g in result["gap_before"][cond.name].items() if "_at_" not in n]
+        parts.append(pd.DataFrame(rows).to_html(index=False, float_format=lambda v: f"{v:.4g}", na_rep="-"))
+    target = out / "report.html"
+    write_text(target, "\n".join(parts))
+    return target

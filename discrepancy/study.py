@@ -1,0 +1,84 @@
+"""The discrepancy workflow's full-size demonstration and the seed's own numbers.
+
+    /usr/bin/python3.11 -m discrepancy.study --out runs/discrepancy [--resolution fast] [--only NAME ...]
+
+Hidden-effect cases: measured data made by the full 11-bead beam (40 and 90
+deg, 50 N, 20 mm) with one effect hidden at a stated value, three repeats with
+5 % scatter (discrepancy/synthetic.py), then the workflow with every
+candidate; the negative control hides nothing.  The seed's case: Table S2 (40
+deg, 50 N: E_app 229.9 MPa, loss factor 0.54, no std given, so the default 5 %
+applies) as a summary-only condition.  Writes OUT/<case>/ (the measured folder
+and the workflow's output) and OUT/study.csv, one row per case: hidden change,
+verdict, named effect, calibrated value, gap norms before and after.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import pandas as pd  # noqa: E402
+
+from ccpj import config as C  # noqa: E402
+from ccpj.cli import run_main  # noqa: E402
+from ccpj.io import write_csv, write_text  # noqa: E402
+
+CONDITIONS = [("a40_50N", ["bead.cone_angle_deg=40", "test.pretension_N=50"]),
+              ("a90_50N", ["bead.cone_angle_deg=90", "test.pretension_N=50"])]
+HIDDEN = {
+    "hidden_bead_friction": ["friction.bead_bead=0.22"],
+    "hidden_bead_modulus": ["bead.youngs_modulus_GPa=1.2"],
+    "hidden_edge_radius": ["bead.edge_radius_mm=0.6"],
+    "negative_control": [],
+}
+# Table S2 (40 deg beads, 50 N): the experiment's apparent bending modulus and loss factor
+TABLE_S2 = {"apparent_bending_modulus_MPa": 229.9, "loss_factor": 0.54}
+
+
+def main(argv=None) -> int:
+    from discrepancy.__main__ import main as workflow
+    from discrepancy.synthetic import make
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--out", type=Path, required=True)
+    ap.add_argument("--resolution", choices=C.RESOLUTIONS, default="fast")
+    ap.add_argument("--only", action="append")
+    args = ap.parse_args(argv)
+    out = args.out
+    base = out / "base.toml"
+    write_text(base, f'[numerics]\nresolution = "{args.resolution}"\n')
+    cache = out / "runs"
+    rows = []
+    cases = list(HIDDEN) + ["seed_table_s2"]
+    for name in cases:
+        if args.only and name not in args.only:
+            continue
+        t0 = time.time()
+        measured = out / name / "measured"
+        if name == "seed_table_s2":
+            write_text(measured / "a40_50N" / "conditions.toml", "[bead]\ncone_angle_deg = 40\n[test]\npretension_N = 50\n")
+            write_text(measured / "a40_50N" / "summary.csv", "quantity,value,std\n" + "".join(
+                f"{q},{v},\n" for q, v in TABLE_S2.items()))
+            hidden = ["(Table S2, the seed's experiment)"]
+        else:
+            hidden = HIDDEN[name]
+            make(measured, CONDITIONS, hidden, base, seed=3, cache=cache)
+        workflow(["--measured", str(measured), "--out", str(out / name / "result"), "--config", str(base),
+                  "--cache", str(cache)])
+        res = json.loads((out / name / "result" / "discrepancy.json").read_text())
+        (key, p), = res["parameters"].items() if res["parameters"] else ((None, {}),)
+        rows.append({"case": name, "hidden": "; ".join(hidden) or "nothing", "verdict": res["verdict"],
+                     "named_effect": res["named_effect"] or "", "calibrated": f"{key} = {p['value']:.4g}" if key else "",
+                     "best_candidate": res.get("best_candidate", ""),
+                     "gap_norm_before": res["gap_norm_before"], "gap_norm_after": res["gap_norm_after"],
+                     "shrink": res["shrink"], "reason": res["reason"], "wall_s": time.time() - t0})
+        write_csv(out / "study.csv", pd.DataFrame(rows))
+    print(pd.DataFrame(rows).drop(columns=["reason"]).to_string(index=False))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(run_main(main))

@@ -1,0 +1,173 @@
+"""The discrepancy workflow (issue 12): the measured-data interface, the
+features, the effect library, and the proof on hidden effects.
+
+Proof cases: measured data made by the model itself (discrepancy/synthetic.py)
+on the reduced beam of tests/data/discrepancy_base.toml (4 joints, 4 mm of
+travel, fast resolution), at 40 and 90 deg, 50 N, with one change hidden,
+three repeats with 5 % beam-to-beam force scatter and 0.01 N load-cell noise.
+The hidden value is drawn (seeded) within the inner 70 % of the effect's
+bounds; it must be recovered within RECOVERY_TOL of the bounds' span (on the
+log scale for the modulus).  Model runs are cached across the cases."""
+import json
+import math
+import subprocess
+
+import numpy as np
+import pytest
+
+from conftest import PY, ROOT
+from ccpj import config as C
+from discrepancy import effects as EF
+
+BASE = ROOT / "tests" / "data" / "discrepancy_base.toml"
+CONDITIONS = ["a40:bead.cone_angle_deg=40", "a90:bead.cone_angle_deg=90"]
+RECOVERY_TOL = 0.15
+
+
+def write(path, text):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text)
+    return path
+
+
+def run_discrepancy(measured, out, cache, *extra):
+    return subprocess.run([PY, "-m", "discrepancy", "--measured", str(measured), "--out", str(out), "--config",
+                           str(BASE), "--cache", str(cache), *extra], cwd=ROOT, capture_output=True, text=True)
+
+
+# ------------------------------------------------------------------ the interface
+
+CURVE = "displacement_mm,force_N\n" + "".join(f"{d:.2f},{f:.3f}\n" for d, f in
+                                              zip(np.linspace(0, 4, 21), np.linspace(0, 8, 21))) + \
+        "".join(f"{d:.2f},{f:.3f}\n" for d, f in zip(np.linspace(3.8, 0.2, 19), np.linspace(7, 0.2, 19)))
+
+
+@pytest.mark.parametrize("files, words", [
+    ({"c/conditions.toml": "[bead]\ncone_angle_deg = 40\n", "c/r1.csv": "travel,force_N\n0,0\n"}, "missing column 'displacement_mm'"),
+    ({"c/conditions.toml": "[bead]\ncone_angel_deg = 40\n", "c/r1.csv": CURVE}, "'bead.cone_angel_deg' is not in the configuration schema"),
+    ({"c/conditions.toml": "[test]\npretension_N = -5\n", "c/r1.csv": CURVE}, "test.pretension_N"),
+    ({"c/r1.csv": CURVE}, "conditions.toml: missing"),
+    ({"c/conditions.toml": "[bead]\ncone_angle_deg = 40\n"}, "no curve"),
+    ({"c/conditions.toml": "[bead]\ncone_angle_deg = 40\n",
+      "c/r1.csv": "displacement_mm,force_N\n0,0\n1,1\n0.5,1.5\n2,2\n3,3\n4,4\n3,3\n2,2\n"}, "not monotone"),
+    ({"c/conditions.toml": "[bead]\ncone_angle_deg = 40\n", "c/summary.csv": "quantity,value,std\nstifness,1,0.1\n"},
+     "quantity 'stifness' is not a feature"),
+])
+def test_bad_measured_data_refused_in_one_line(tmp_path, files, words):
+    for name, text in files.items():
+        write(tmp_path / "m" / name, text)
+    r = run_discrepancy(tmp_path / "m", tmp_path / "o", tmp_path / "cache")
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert words in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+
+
+def test_unknown_or_planned_effect_refused(tmp_path):
+    write(tmp_path / "m/c/conditions.toml", "[bead]\ncone_angle_deg = 40\n")
+    write(tmp_path / "m/c/r1.csv", CURVE)
+    r = run_discrepancy(tmp_path / "m", tmp_path / "o", tmp_path / "cache", "--effects", "string_hysteresis")
+    assert r.returncode == 2 and "issue 11" in r.stderr, r.stderr
+    r = run_discrepancy(tmp_path / "m", tmp_path / "o", tmp_path / "cache", "--effects", "bead_frction")
+    assert r.returncode == 2 and "allowed: " in r.stderr, r.stderr
+
+
+def test_effect_library_is_switchable_and_bounded():
+    base = C.load()
+    assert {"bead_modulus", "edge_radius", "bead_friction", "bore_friction"} <= set(EF.LIBRARY)
+    for e in EF.LIBRARY.values():
+        p = C.PARAMS[e.key]
+        lo, hi = e.bounds
+        assert lo < hi
+        for v in (lo, hi, *e.grid(3)):
+            C.load(overrides=e.overrides(v))                    # every value it may set is a valid model
+        assert lo <= e.off_value(base) <= hi, e.name            # the model as it stands is inside the bounds
+        assert p.unit == e.unit
+
+
+def test_features_toe_and_sampling():
+    from discrepancy.features import curve_features
+    from ccpj.metrics import Curve
+    cfg = C.load()
+    d = np.linspace(0, 4e-3, 201)
+    stiff = Curve.from_arrays(d, 2000 * d)
+    soft = Curve.from_arrays(d, 2000 * np.clip(d - 0.5e-3, 0, None))
+    assert abs(curve_features(stiff, cfg)["toe_length_mm"]) < 0.01
+    assert curve_features(soft, cfg)["toe_length_mm"] == pytest.approx(0.5, abs=0.02)
+    # the initial slope does not depend on where the curve was sampled densely
+    dense = np.concatenate([np.linspace(0, 0.1e-3, 200), np.linspace(0.1e-3, 4e-3, 50)[1:]])
+    f = 2000 * dense + 3e5 * dense ** 2 * 0
+    a = curve_features(Curve.from_arrays(dense, np.where(dense < 0.05e-3, 0, f)), cfg)["apparent_bending_modulus_MPa"]
+    u = np.linspace(0, 4e-3, 250)
+    b = curve_features(Curve.from_arrays(u, np.where(u < 0.05e-3, 0, 2000 * u)), cfg)["apparent_bending_modulus_MPa"]
+    assert a == pytest.approx(b, rel=0.02)
+
+
+# ------------------------------------------------------------------ the proof on hidden effects
+
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory):
+    return tmp_path_factory.mktemp("discrepancy_cache")
+
+
+def draw(effect, seed):
+    """A hidden value within the inner 70 % of the bounds (calibration scale), seeded."""
+    rng = np.random.default_rng(seed)
+    lo, hi = effect.bounds
+    t = 0.15 + 0.7 * rng.random()
+    if effect.log_scale:
+        return float(f"{math.exp(math.log(lo) + t * (math.log(hi) - math.log(lo))):.3g}")
+    return float(f"{lo + t * (hi - lo):.3g}")
+
+
+def make_measured(tmp_path, cache, hidden, seed=7):
+    m = tmp_path / "measured"
+    cmd = [PY, "-m", "discrepancy.synthetic", "--out", str(m), "--config", str(BASE), "--cache", str(cache),
+           "--seed", str(seed)]
+    for c in CONDITIONS:
+        cmd += ["--condition", c]
+    for h in hidden:
+        cmd += ["--hidden", h]
+    r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout + r.stderr
+    return m
+
+
+def result_of(tmp_path, cache, measured):
+    r = run_discrepancy(measured, tmp_path / "out", cache)
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr
+    res = json.loads((tmp_path / "out" / "discrepancy.json").read_text())
+    assert (tmp_path / "out" / "model.toml").is_file() and (tmp_path / "out" / "report.html").is_file()
+    return res
+
+
+@pytest.mark.parametrize("name, seed", [("bead_friction", 11), ("bead_modulus", 12), ("edge_radius", 13)])
+def test_hidden_effect_is_named_and_recovered(tmp_path, cache, name, seed):
+    effect = EF.LIBRARY[name]
+    value = draw(effect, seed)
+    measured = make_measured(tmp_path, cache, effect.overrides(value))
+    assert "friction" not in (measured / "a40" / "conditions.toml").read_text() or name != "bead_friction"
+    res = result_of(tmp_path, cache, measured)
+    assert res["verdict"] == "explained" and res["named_effect"] == name, (value, res["reason"], res["ranking"])
+    got = res["parameters"][effect.key]["value"]
+    scale = (lambda v: math.log(v)) if effect.log_scale else (lambda v: v)
+    span = scale(effect.bounds[1]) - scale(effect.bounds[0])
+    assert abs(scale(got) - scale(value)) <= RECOVERY_TOL * span, (name, value, got)
+    assert res["gap_norm_after"] < res["gap_norm_before"] and res["shrink"] > 0.3
+    cfg = C.load(tmp_path / "out" / "model.toml")
+    assert C.get(cfg, effect.key) == pytest.approx(got)
+    # a rerun costs nothing: every model run is cached
+    again = run_discrepancy(measured, tmp_path / "out2", cache)
+    assert "skipped (complete)" in again.stdout and " ok in " not in again.stdout
+
+
+def test_negative_control_names_nothing(tmp_path, cache):
+    res = result_of(tmp_path, cache, make_measured(tmp_path, cache, [], seed=21))
+    assert res["verdict"] == "no significant discrepancy" and res["named_effect"] is None, res["reason"]
+
+
+def test_change_outside_the_library_is_not_named_confidently(tmp_path, cache):
+    """The beams were tensioned to 35 N where the conditions say 50 N (a force stand off by 30 %): no effect
+    of the library is that.  (A softer string, 2.0 instead of 4.08 GPa, or a 120 mm string make no significant
+    gap on this reduced beam: the tension hardly changes over 4 mm of travel.)"""
+    res = result_of(tmp_path, cache, make_measured(tmp_path, cache, ["test.pretension_N=35"], seed=31))
+    assert res["gap_norm_before"] > 2
+    assert res["verdict"] != "explained" and res["named_effect"] is None, (res["reason"], res["ranking"])
