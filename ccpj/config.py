@@ -338,6 +338,12 @@ def to_toml(cfg: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+# The YADE model's own version: bumped when a change of the model (not of its configuration) changes what a
+# run computes, so that runs cached by configuration hash are redone (yade_scripts/study.py is_done).
+# 2: the indenter starts on the faceted surface's own height (fast: 0.19 mm of travel in air before).
+MODEL_VERSION = 2
+
+
 def config_hash(cfg: dict) -> str:
     """Stable hash of a resolved configuration (skips unchanged runs)."""
     return hashlib.sha256(json.dumps(cfg, sort_keys=True).encode()).hexdigest()[:16]

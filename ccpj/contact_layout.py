@@ -116,6 +116,50 @@ class BeadLayout:
     edge_strip: float = 0.0
 
 
+def surface_height(facets: np.ndarray, x: float, y: float = 0.0) -> float:
+    """Highest z at which the vertical line through (x, y) meets a triangle of ``facets`` (n x 3 x 3), in
+    their frame; nan when it meets none.  The top of a faceted cylinder is its chord, below the true radius
+    by R (1 - cos(pi / n)) when a facet, not a vertex, lies on top: where an indenter really touches."""
+    best = float("nan")
+    for tri in np.asarray(facets, dtype=float):
+        a, b, c = tri
+        # barycentric coordinates of (x, y) in the triangle's projection on the xy plane
+        det = (b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1])
+        if abs(det) < 1e-30:
+            continue
+        l1 = ((x - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (y - a[1])) / det
+        l2 = ((b[0] - a[0]) * (y - a[1]) - (x - a[0]) * (b[1] - a[1])) / det
+        if l1 < -1e-9 or l2 < -1e-9 or l1 + l2 > 1 + 1e-9:
+            continue
+        z = a[2] + l1 * (b[2] - a[2]) + l2 * (c[2] - a[2])
+        if not z <= best:
+            best = float(z)
+    return best
+
+
+def indenter_rest_height(facets: np.ndarray, x: float, radius: float, z_clear: float) -> float:
+    """Lowest height of the centre of a sphere of ``radius`` above (x, 0) that touches ``facets`` without
+    overlapping any: on a facet lying on top, the chord's height + radius; on a ridge between two facets,
+    higher (the sphere rests on both faces).  Bisection between that and ``z_clear``, a centre height
+    known to clear every facet (in a bead's frame: outer radius + radius, the facets lie inside the true
+    cylinder)."""
+    tris = np.asarray(facets, dtype=float)
+
+    def clear(z):
+        c = np.array([x, 0.0, z])
+        return min(_point_triangle(c, t)[0] for t in tris) >= radius * (1 - 1e-9)
+
+    top = surface_height(tris, x, 0.0)
+    lo = (top + radius) if math.isfinite(top) else z_clear
+    if clear(lo):
+        return lo
+    hi = z_clear
+    for _ in range(50):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if clear(mid) else (mid, hi)
+    return hi
+
+
 def contact_layer_thickness(geom: BeadGeometry) -> float:
     """t_c = pi a / 2 with a = half the width of the conical face (see module doc)."""
     face_width = (geom.outer_radius - geom.inner_radius) / math.sin(geom.cone_angle)

@@ -73,6 +73,15 @@ def _interp_branch(d: np.ndarray, f: np.ndarray, x: float) -> float:
     return float(np.interp(x, d[order], f[order]))
 
 
+def _uniform_fit(d: np.ndarray, f: np.ndarray, lo: float, hi: float) -> tuple[float, float]:
+    """Least-squares line (slope, intercept) of the branch over the travel [lo, hi], on a uniform grid of
+    it: how densely a stretch was sampled does not weigh it (as ccpj.metrics.initial_slope)."""
+    order = np.argsort(d, kind="stable")
+    grid = np.linspace(lo, hi, 50)
+    k, b = np.polyfit(grid, np.interp(grid, d[order], f[order]), 1)
+    return float(k), float(b)
+
+
 def curve_features(curve: Curve, cfg: dict) -> dict:
     """Every feature of one curve that it has (an unloading branch is needed for the loop features)."""
     from postprocess.metrics import curve_metrics
@@ -91,10 +100,10 @@ def curve_features(curve: Curve, cfg: dict) -> dict:
         out[f"loading_force_N_at_{int(g * 100)}pct"] = _interp_branch(dl, fl, g * dmax)
     peak = float(fl.max())
     # the initial rise only: up to where the force first reaches half the peak (a 90 deg beam snaps later)
-    rise = np.arange(len(fl)) <= int(np.argmax(fl >= 0.5 * peak))
-    sel = rise & (fl >= 0.2 * peak)
-    if sel.sum() >= 2 and np.ptp(dl[sel]) > 0:
-        k, b = np.polyfit(dl[sel], fl[sel], 1)
+    i_half = int(np.argmax(fl >= 0.5 * peak))
+    i_fifth = int(np.argmax(fl >= 0.2 * peak))
+    if i_half > i_fifth and dl[i_half] > dl[i_fifth]:
+        k, b = _uniform_fit(dl[:i_half + 1], fl[:i_half + 1], dl[i_fifth], dl[i_half])
         if k > 0:
             out["toe_length_mm"] = (-b / k - dl[0]) * 1e3
     if "W_D_J" in m:
@@ -104,7 +113,7 @@ def curve_features(curve: Curve, cfg: dict) -> dict:
         du, fu = curve.branch(False)
         top = du >= du[0] - 0.1 * dmax
         if top.sum() >= 3 and np.ptp(du[top]) > 0:
-            out["unloading_stiffness_N_per_mm"] = float(np.polyfit(du[top], fu[top], 1)[0]) * 1e-3
+            out["unloading_stiffness_N_per_mm"] = _uniform_fit(du, fu, du[0] - 0.1 * dmax, du[0])[0] * 1e-3
         for g in GRID:
             out[f"unloading_force_N_at_{int(g * 100)}pct"] = _interp_branch(du, fu, g * dmax)
     return {k: float(v) for k, v in out.items() if v is not None and math.isfinite(v)}

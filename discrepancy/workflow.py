@@ -7,10 +7,12 @@ add it and show the gap shrink.
    ALPHA (1 %) under chi^2 with n degrees of freedom.
 2. Calibrate each candidate effect within its bounds with few runs: the model
    at GRID_POINTS values of its key (ends and middle; log-spaced for a
-   modulus), for every condition; each feature interpolated in the key by a
+   modulus), for every condition, plus the model as it stands (the effect's
+   off value); each feature interpolated in the key by a
    polynomial through those runs (the surrogate); the key's value that
    minimises chi^2 on the surrogate; a verifying run there, which joins the
-   surrogate, REFINE times for the REFINE_TOP leading candidates (a bisection
+   surrogate, REFINE times for the REFINE_TOP candidates whose surrogate
+   promises the least chi^2 (a bisection
    towards the best run when the surrogate proposes a value already run).  A
    candidate's calibrated value is its run with the least chi^2.
 3. Rank by BIC = chi^2 + k ln n (k = 1 calibrated parameter per effect,
@@ -59,7 +61,17 @@ def _chi2_of(feats_by_cond: dict, measured: dict) -> float:
     return chi2({cn: compare(measured[cn], f) for cn, f in feats_by_cond.items()})[0]
 
 
+def surrogate_chi2(effect, evaluated: list, measured: dict) -> float:
+    """The least chi^2 the candidate promises: its surrogate's minimum, or its best run if lower."""
+    runs = min((_chi2_of(f, measured) for _, f in evaluated), default=float("inf"))
+    return min(runs, _surrogate(effect, evaluated, measured)[1])
+
+
 def surrogate_best(effect, evaluated: list, measured: dict) -> float:
+    return _surrogate(effect, evaluated, measured)[0]
+
+
+def _surrogate(effect, evaluated: list, measured: dict) -> tuple[float, float]:
     """The key's value with the least chi^2 on the surrogate through the evaluated runs.
 
     ``evaluated``: [(value, {condition: features or None})].  Each feature of
@@ -68,25 +80,26 @@ def surrogate_best(effect, evaluated: list, measured: dict) -> float:
     with a knee (a joint that starts to slide) is followed without the
     overshoot of a global polynomial."""
     from scipy.interpolate import PchipInterpolator
-    ok = sorted((v, f) for v, f in evaluated if all(x is not None for x in f.values()))
+    ok = sorted(((v, f) for v, f in evaluated if all(x is not None for x in f.values())), key=lambda t: t[0])
     lo, hi = effect.bounds
     dense_v = np.geomspace(lo, hi, DENSE) if effect.log_scale else np.linspace(lo, hi, DENSE)
     if len(ok) < 2:
-        return float("nan")
+        return float("nan"), float("inf")
     us = np.array([_u(effect, v) for v, _ in ok])
     dense_u = np.array([_u(effect, v) for v in dense_v])
     total = np.zeros(DENSE)
     for cname in ok[0][1]:
         for name in measured[cname]:
             ys = [f[cname].get(name) for _, f in ok]
-            if any(y is None for y in ys):
+            if any(y is None for y in ys) or len(set(us)) < len(us):
                 continue
             pred = PchipInterpolator(us, ys)(dense_u)
             value, sigma_m = measured[cname][name]
             g = compare({name: (value, sigma_m)}, {name: 0.0})[name]
             sigma = np.hypot(sigma_m, 0.03 * np.abs(pred))
             total += g["weight"] * ((pred - value) / sigma) ** 2
-    return float(f"{dense_v[int(np.argmin(total))]:.4g}")
+    j = int(np.argmin(total))
+    return float(f"{dense_v[j]:.4g}"), float(total[j])
 
 
 def _propose(effect, evaluated: list, measured: dict) -> float | None:
@@ -136,12 +149,18 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
     candidates = {}
     if effects:
         evaluated = {e.name: [] for e in effects}        # effect -> [(value, {condition: features})]
+        base_by_cond = {c.name: f for c, f in zip(conditions, base)}
         for e in effects:
             for v in grids[e.name]:
                 evaluated[e.name].append((v, {c.name: next(feats) for c in conditions}))
+            # the model as it stands is the point of every axis at the effect's off value: free, and often
+            # the run nearest the truth
+            off = e.off_value(model.config(conditions[0]))
+            if all(abs(off - v) > 1e-12 for v, _ in evaluated[e.name]):
+                evaluated[e.name].append((off, dict(base_by_cond)))
         # refinement: the leading candidates get a verifying run at the surrogate's minimum, REFINE times
         for _ in range(REFINE):
-            lead = sorted(effects, key=lambda e: min(_chi2_of(f, measured) for _, f in evaluated[e.name]))[:REFINE_TOP]
+            lead = sorted(effects, key=lambda e: surrogate_chi2(e, evaluated[e.name], measured))[:REFINE_TOP]
             proposals = [(e, _propose(e, evaluated[e.name], measured)) for e in lead]
             proposals = [(e, v) for e, v in proposals if v is not None]
             if not proposals:

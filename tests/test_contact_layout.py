@@ -82,3 +82,17 @@ def test_rim_probes_touch_the_male_facets_from_the_cavity_side(angle):
             if best is None or dist < best[0]:
                 best = (dist, float((q - tri[0]) @ n))
         assert best[1] == pytest.approx(p.radius, abs=1e-9)
+
+
+@pytest.mark.parametrize("res", ["fast", "default"])
+def test_surface_height_is_the_facet_ring_under_the_indenter(res):
+    """The indenter starts where the faceted top really is: between the chord R cos(pi/n) and R."""
+    from ccpj.contact_layout import surface_height
+    lay = _layout(40, res=res)
+    from ccpj import config as C
+    g = BeadGeometry.from_config(C.load())
+    n_ring = len({round(math.degrees(math.atan2(v[2], v[1])), 3) for tri in lay.outer_facets for v in tri
+                  if math.hypot(v[1], v[2]) > 0.99 * g.outer_radius}) or 1
+    h = surface_height(lay.outer_facets, g.length - 7.5e-3, 0.0)
+    assert g.outer_radius * math.cos(math.pi / max(n_ring, 3)) - 1e-9 <= h <= g.outer_radius + 1e-12
+    assert math.isnan(surface_height(lay.outer_facets, 10.0, 0.0))      # off the bead: no surface

@@ -6,7 +6,7 @@ on the reduced beam of tests/data/discrepancy_base.toml (4 joints, 4 mm of
 travel, fast resolution), at 40 and 90 deg, 50 N, with one change hidden,
 three repeats with 5 % beam-to-beam force scatter and 0.01 N load-cell noise.
 The hidden value is drawn (seeded) within the inner 70 % of the effect's
-bounds; it must be recovered within RECOVERY_TOL of the bounds' span (on the
+bounds, away from the model's own value; it must be recovered within RECOVERY_TOL of the bounds' span (on the
 log scale for the modulus).  Model runs are cached across the cases."""
 import json
 import math
@@ -109,13 +109,17 @@ def cache(tmp_path_factory):
 
 
 def draw(effect, seed):
-    """A hidden value within the inner 70 % of the bounds (calibration scale), seeded."""
+    """A hidden value within the inner 70 % of the bounds (calibration scale), seeded, and at least 20 % of
+    the span away from the model's own value: nearer, the change hides in the 5 % scatter of the repeats
+    (bead_modulus 0.529 against 0.571 GPa gave p = 0.024, no significant discrepancy, as it should)."""
     rng = np.random.default_rng(seed)
-    lo, hi = effect.bounds
-    t = 0.15 + 0.7 * rng.random()
-    if effect.log_scale:
-        return float(f"{math.exp(math.log(lo) + t * (math.log(hi) - math.log(lo))):.3g}")
-    return float(f"{lo + t * (hi - lo):.3g}")
+    scale = (math.log, math.exp) if effect.log_scale else (lambda v: v, lambda v: v)
+    lo, hi = (scale[0](b) for b in effect.bounds)
+    off = scale[0](effect.off_value(C.load()))
+    while True:
+        u = lo + (0.15 + 0.7 * rng.random()) * (hi - lo)
+        if abs(u - off) >= 0.2 * (hi - lo):
+            return float(f"{scale[1](u):.3g}")
 
 
 def make_measured(tmp_path, cache, hidden, seed=7):

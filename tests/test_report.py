@@ -11,7 +11,8 @@ def fake_run(root, name, angle, status="ok"):
     d = root / name
     d.mkdir(parents=True)
     cfg = C.load(overrides=[f"bead.cone_angle_deg={angle}"])
-    rec = {"status": status, "config": cfg, "config_hash": C.config_hash(cfg), "energy_books": {}}
+    rec = {"status": status, "config": cfg, "config_hash": C.config_hash(cfg), "model_version": C.MODEL_VERSION,
+           "energy_books": {}}
     if status != "ok":
         rec["failure"] = "a probe overlaps a facet by 0.06 mm"
     else:
@@ -54,6 +55,12 @@ def test_study_skips_a_complete_case_with_the_same_configuration(tmp_path):
     assert is_done(d, cfg)
     assert not is_done(d, C.load(overrides=["bead.cone_angle_deg=40", "test.pretension_N=70"]))
     assert not is_done(fake_run(tmp_path, "f", 40, status="failed"), cfg)
+    # a run of an older model is redone
+    old = fake_run(tmp_path, "old", 40)
+    rec = json.loads((old / "run.json").read_text())
+    rec["model_version"] = C.MODEL_VERSION - 1
+    (old / "run.json").write_text(json.dumps(rec))
+    assert not is_done(old, cfg)
 
 
 def test_table_s2_keeps_a_failed_40_deg_run_with_no_model_value(tmp_path, cli):

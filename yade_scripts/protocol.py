@@ -26,8 +26,8 @@ import numpy as np
 from yade_env import O, wrapper
 
 from ccpj.cli import SimulationError
-from beam_assembly import GRAVITY, Beam
-from ccpj.contact_layout import GUIDE_INSET, plane_strain_modulus
+from beam_assembly import GRAVITY, INDENT, Beam
+from ccpj.contact_layout import GUIDE_INSET, indenter_rest_height, plane_strain_modulus
 from ccpj.half_space import approach_per_joint, merge_probe_contacts
 from ccpj.material_damping import newton_damping
 
@@ -432,10 +432,19 @@ class BendingTest:
         v = cfg["test"]["indenter_speed_mm_s"] * 1e-3
         ds = cfg["output"]["sample_every_mm"] * 1e-3
         ind = O.bodies[self.beam.indenter_id]
-        # bring the indenter onto the tip bead's top surface (no load yet)
+        # bring the indenter onto the tip bead's top surface (no load yet): the faceted surface's own
+        # height under the indenter, not the true radius, which a coarse facet ring lies below (fast: 0.26 mm
+        # of travel in air before the first touch)
+        # The tip bead's outer facets as they are now (a bead may have turned about its axis, and the facet
+        # ring with it), in the world frame.
         tip = O.bodies[self.beam.tip_id].state
-        z_top = tip.pos[2] + self.beam.geom.outer_radius
-        ind.state.pos = V3(self.beam.indenter_x, 0, z_top + ind.shape.radius)
+        tris = [[b.state.pos + b.state.ori * v for v in b.shape.vertices] for b in O.bodies
+                if b is not None and b.isClumpMember and b.clumpId == self.beam.tip_id and b.mask == INDENT
+                and isinstance(b.shape, wrapper.Facet)]
+        tris = np.array([[[v[0], v[1], v[2]] for v in t] for t in tris])
+        z_clear = tip.pos[2] + self.beam.geom.outer_radius + ind.shape.radius + 1e-3
+        z_rest = indenter_rest_height(tris, self.beam.indenter_x, ind.shape.radius, z_clear)
+        ind.state.pos = V3(self.beam.indenter_x, 0, z_rest)
         O.energy.clear()
         O.trackEnergy = True
         self.w_load_max = 0.0           # the largest indenter work so far (the drift guard's scale)

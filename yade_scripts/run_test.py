@@ -139,7 +139,8 @@ def main(argv=None) -> int:
         print(f"[{out.name}] {msg}", flush=True)
 
     record, samples = simulate(cfg, out, progress)
-    record.update({"config": cfg, "config_hash": C.config_hash(cfg), "yade_version": yade_version(),
+    record.update({"config": cfg, "config_hash": C.config_hash(cfg), "model_version": C.MODEL_VERSION,
+                   "yade_version": yade_version(),
                    "git_commit": git_commit(), "python": sys.version.split()[0],
                    "loss_factor_convention": "W_D/(pi*W_S)"})
     if samples is not None:

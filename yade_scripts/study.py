@@ -8,7 +8,8 @@ for the cross-check with the rigid-bead model (theory/cross_check.py);
 table_s2 (issue 10) is the 40 deg, 50 N beam at bead-bead friction 0.10, 0.15
 and 0.20 (Table S2).  A
 case is skipped when DIR/<case>/run.json says "ok", its config_hash matches
-the configuration it would run now, and curve.csv is there; --force reruns.
+the configuration it would run now, its model_version is ccpj.config's
+MODEL_VERSION, and curve.csv is there; --force reruns.
 Every case runs in its own process (one YADE scene each); a case that fails
 does not stop the others, and the exit code is 1 if any failed.
 """
@@ -53,7 +54,9 @@ def is_done(out: Path, cfg: dict) -> bool:
     if not rj.is_file() or not (out / "curve.csv").is_file():
         return False
     rec = json.loads(rj.read_text())
-    return rec.get("status") == "ok" and rec.get("config_hash") == C.config_hash(cfg)
+    # a run of an older model is not this configuration's result any more
+    return (rec.get("status") == "ok" and rec.get("config_hash") == C.config_hash(cfg)
+            and rec.get("model_version", 1) == C.MODEL_VERSION)
 
 
 def main(argv=None) -> int:
