@@ -105,10 +105,15 @@ def section(sweeps: Path, out: Path) -> str:
         if fig:
             parts.append(f"<img src='{fig}'>")
         cols = [c for c in ["case"] + swept_keys(df) + ["status", E, ETA, "W_D_J", "friction_dissipation_J",
-                                                         "force_at_max_displacement_N", "wall_time_s", "failure"]
+                                                         "force_at_max_displacement_N", "wall_time_s"]
                 if c in df.columns]
         parts.append("<div class='wide'>" + df[cols].to_html(index=False, float_format=lambda v: f"{v:.4g}",
-                                                              na_rep="-") + "</div>")
+                                                              na_rep="-", border=0, classes="t") + "</div>")
+        # the reasons under the table, where a long one does not stretch a row
+        failed = df[df["status"] != "ok"]
+        if len(failed):
+            parts.append("<ul>" + "".join(f"<li class='fail'><b>{html.escape(str(r.case))}</b>: "
+                                          f"{html.escape(str(r.failure))}</li>" for r in failed.itertuples()) + "</ul>")
     return "\n".join(parts)
 
 
