@@ -20,7 +20,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from sweep.runner import Job, run_table_jobs, start_client  # noqa: E402
+from sweep.runner import Job, dask_client, run_table_jobs  # noqa: E402
 from sweep.table import Case  # noqa: E402
 
 SETTINGS = ("numerics.resolution=fast", "test.max_displacement_mm=6")
@@ -34,16 +34,12 @@ def table(n: int, angle: float) -> list[Case]:
 
 def throughput(cases: list[Case], workers: int, out: Path) -> tuple[float, float, int]:
     jobs = [Job(c, out / c.name, f"w{workers}", SETTINGS) for c in cases]
-    client, cluster = start_client(None, workers)
-    try:
+    with dask_client(None, workers) as client:
         t0 = time.time()
         rows = run_table_jobs({f"w{workers}": (jobs, ["bead.cone_angle_deg", "friction.bead_bead"],
                                                out / "results.csv")}, client, force=True,
                               progress=lambda m: print("   ", m, flush=True))[f"w{workers}"]
         wall = time.time() - t0
-    finally:
-        client.close()
-        cluster.close()
     ok = sum(r["status"] == "ok" for r in rows)
     return wall, 3600.0 * len(rows) / wall, ok
 

@@ -31,7 +31,7 @@ def main(argv=None) -> int:
     from discrepancy.model import Model
     from discrepancy.report import write_report
     from sweep.__main__ import check_cluster_options
-    from sweep.runner import print_flush, start_client
+    from sweep.runner import dask_client, print_flush
 
     ap = argparse.ArgumentParser(prog="python3 -m discrepancy", description=__doc__.split("\n\n")[0])
     ap.add_argument("--measured", type=Path, required=True, help="folder of condition folders")
@@ -65,17 +65,12 @@ def main(argv=None) -> int:
                                 f"candidate(s) need at least {needed(grid)} runs (2 grid points each); "
                                 f"allow more runs or name fewer --effects")
     args.out.mkdir(parents=True, exist_ok=True)
-    client, cluster = start_client(args.scheduler, args.workers)
-    try:
+    with dask_client(args.scheduler, args.workers) as client:
         model = Model(client, args.cache or args.out / "runs", args.config, extra, print_flush)
         # every condition's configuration must load before anything runs
         for c in conditions:
             model.config(c)
         result = W.run(conditions, effects, model, grid, print_flush)
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
     base_cfg = C.load(args.config, extra)
     named = result["named_effect"]
     model_cfg = C.load(args.config, extra + (EF.LIBRARY[named].overrides(result["parameters"][EF.LIBRARY[named].key]["value"])

@@ -171,7 +171,3 @@ def gap_norm(gaps: dict) -> float:
 def known_quantities() -> list[str]:
     return list(FEATURES)
 
-
-def check_quantity(name: str) -> None:
-    if name not in FEATURES:
-        raise C.ConfigError(f"quantity {name!r}: allowed {', '.join(FEATURES)}")

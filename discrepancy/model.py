@@ -7,7 +7,6 @@ from __future__ import annotations
 from pathlib import Path
 
 from ccpj import config as C
-from ccpj.io import read_run_record
 from discrepancy.features import curve_features
 from discrepancy.measured import Condition
 from sweep.runner import Job, run_jobs
@@ -60,6 +59,3 @@ def run_features(folder: Path, cfg: dict) -> dict:
     curve = read_csv(Path(folder) / "curve.csv", "displacement_mm", "force_N", phase_col="phase")
     return curve_features(curve, cfg)
 
-
-def run_ok(folder: Path) -> bool:
-    return read_run_record(folder).get("status") == "ok"

@@ -63,28 +63,23 @@ def make(out: Path, conditions: list[tuple[str, list[str]]], hidden: list[str], 
          repeats: int = 3, noise: float = 0.05, seed: int = 1, cache: Path | None = None, client=None) -> Path:
     from discrepancy.measured import Condition
     from discrepancy.model import Model
-    from sweep.runner import print_flush, start_client
-    own = client is None
-    if own:
-        client, cluster = start_client(None, None)
-    try:
-        model = Model(client, cache or out / ".runs", base, [], print_flush)
-        conds = [Condition(name, out / name, dict(C.parse_override(o) for o in over)) for name, over in conditions]
-        model.evaluate([(c, hidden) for c in conds], "synthetic")
-        rng = np.random.default_rng(seed)
-        for c in conds:
-            folder = model.cache / C.config_hash(model.config(c, hidden))
-            if not (folder / "curve.csv").is_file():
-                raise SimulationError(f"the model with {hidden} failed for condition {c.name}: see {folder}")
-            curve = pd.read_csv(folder / "curve.csv")
-            write_text(out / c.name / "conditions.toml", _toml(c.settings))
-            for r in range(repeats):
-                write_csv(out / c.name / f"repeat{r + 1}.csv", noisy_repeat(curve, rng, noise))
-        write_json(out / ".hidden.json", {"hidden": hidden, "noise": noise, "repeats": repeats, "seed": seed})
-    finally:
-        if own:
-            client.close()
-            cluster.close()
+    from sweep.runner import dask_client, print_flush
+    if client is None:
+        with dask_client() as own:
+            return make(out, conditions, hidden, base, repeats, noise, seed, cache, own)
+    model = Model(client, cache or out / ".runs", base, [], print_flush)
+    conds = [Condition(name, out / name, dict(C.parse_override(o) for o in over)) for name, over in conditions]
+    model.evaluate([(c, hidden) for c in conds], "synthetic")
+    rng = np.random.default_rng(seed)
+    for c in conds:
+        folder = model.cache / C.config_hash(model.config(c, hidden))
+        if not (folder / "curve.csv").is_file():
+            raise SimulationError(f"the model with {hidden} failed for condition {c.name}: see {folder}")
+        curve = pd.read_csv(folder / "curve.csv")
+        write_text(out / c.name / "conditions.toml", _toml(c.settings))
+        for r in range(repeats):
+            write_csv(out / c.name / f"repeat{r + 1}.csv", noisy_repeat(curve, rng, noise))
+    write_json(out / ".hidden.json", {"hidden": hidden, "noise": noise, "repeats": repeats, "seed": seed})
     return out
 
 

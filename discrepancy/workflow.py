@@ -34,7 +34,7 @@ import numpy as np
 from scipy import stats
 
 from ccpj.cli import SimulationError
-from discrepancy.features import chi2, compare, gap_norm, measured_features
+from discrepancy.features import FEATURES, MODEL_RELATIVE, chi2, compare, gap_norm, measured_features
 
 ALPHA = 0.01
 GRID_POINTS = 3
@@ -95,9 +95,8 @@ def _surrogate(effect, evaluated: list, measured: dict) -> tuple[float, float]:
                 continue
             pred = PchipInterpolator(us, ys)(dense_u)
             value, sigma_m = measured[cname][name]
-            g = compare({name: (value, sigma_m)}, {name: 0.0})[name]
-            sigma = np.hypot(sigma_m, 0.03 * np.abs(pred))
-            total += g["weight"] * ((pred - value) / sigma) ** 2
+            sigma = np.hypot(sigma_m, MODEL_RELATIVE * np.abs(pred))       # features.compare's sigma
+            total += FEATURES[name].weight * ((pred - value) / sigma) ** 2
     j = int(np.argmin(total))
     return float(f"{dense_v[j]:.4g}"), float(total[j])
 

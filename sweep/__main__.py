@@ -24,7 +24,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from ccpj import config as C  # noqa: E402
 from ccpj.cli import run_main  # noqa: E402
 from ccpj.io import write_json  # noqa: E402
-from sweep.runner import Job, print_flush, run_table_jobs, start_client  # noqa: E402
+from sweep.runner import Job, dask_client, print_flush, run_table_jobs  # noqa: E402
 from sweep.table import read_table, table_keys  # noqa: E402
 
 
@@ -72,14 +72,9 @@ def main(argv=None) -> int:
     group = args.table.stem
     jobs = [Job(c, args.out / c.name, group, tuple(extra), str(args.config) if args.config else None) for c in cases]
     t0 = time.time()
-    client, cluster = start_client(args.scheduler, args.workers, args.dashboard)
-    try:
+    with dask_client(args.scheduler, args.workers, args.dashboard) as client:
         rows = run_table_jobs({group: (jobs, table_keys(cases), args.out / "results.csv")}, client, args.force,
                               print_flush)[group]
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
     n_failed = sum(r["status"] != "ok" for r in rows)
     write_json(args.out / "sweep.json", {
         "table": str(args.table), "cases": len(rows), "failed": n_failed,

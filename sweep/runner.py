@@ -15,6 +15,7 @@ filesystem), as yade-batch's would.
 """
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import sys
@@ -48,6 +49,18 @@ class Job:
 
     def overrides(self) -> list[str]:
         return self.case.overrides() + list(self.extra_overrides)
+
+
+@contextlib.contextmanager
+def dask_client(scheduler: str | None = None, workers: int | None = None, dashboard: str | None = None):
+    """A Dask client for the ``with`` block, closed after it (with the local cluster it started, if any)."""
+    client, cluster = start_client(scheduler, workers, dashboard)
+    try:
+        yield client
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
 
 
 def start_client(scheduler: str | None = None, workers: int | None = None, dashboard: str | None = None):

@@ -22,7 +22,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from ccpj import config as C  # noqa: E402
 from ccpj.cli import run_main  # noqa: E402
 from sweep.__main__ import add_cluster_options, check_cluster_options  # noqa: E402
-from sweep.runner import Job, print_flush, run_table_jobs, start_client  # noqa: E402
+from sweep.runner import Job, dask_client, print_flush, run_table_jobs  # noqa: E402
 from sweep.table import read_table, table_keys  # noqa: E402
 
 TABLES = Path(__file__).resolve().parent / "tables"
@@ -56,13 +56,8 @@ def main(argv=None) -> int:
         jobs = [Job(c, args.out / name / c.name, name, tuple(extra)) for c in cases]
         groups[name] = (jobs, table_keys(cases), args.out / name / "results.csv")
     t0 = time.time()
-    client, cluster = start_client(args.scheduler, args.workers, args.dashboard)
-    try:
+    with dask_client(args.scheduler, args.workers, args.dashboard) as client:
         rows = run_table_jobs(groups, client, args.force, print_flush)
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
     n = sum(len(r) for r in rows.values())
     n_failed = sum(x["status"] != "ok" for r in rows.values() for x in r)
     print_flush(f"studies: {n - n_failed} of {n} cases ok in {time.time() - t0:.0f} s ({len(groups)} tables)")
