@@ -24,7 +24,8 @@ import yade_env
 from yade_env import O
 from ccpj import config as C
 from ccpj.cli import SimulationError
-from protocol import BendingTest, make_engines
+from protocol import make_engines
+from bending import BendingTest
 from beam_assembly import build_beam
 cfg = C.load(None, {overrides!r})
 O.reset(); make_engines(cfg); beam = build_beam(cfg)

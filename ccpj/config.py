@@ -46,7 +46,8 @@ _POS_INT = (1, None, True, None)         # >= 1
 
 TEST_TYPES = ("bending", "tensile", "compressive")
 RESOLUTIONS = ("fast", "default", "fine")
-STRING_LAWS = ("linear",)
+STRING_LAWS = ("linear", "ogden", "hysteretic")
+ELASTIC_STRING_LAWS = ("linear", "ogden")
 
 # Default travel of each test (definitions.md "Tests"): bending 20 mm (Text S1),
 # tensile 1 mm (Fig. S4), compressive 0.5 mm (Fig. S5).
@@ -74,8 +75,24 @@ SCHEMA: tuple[Param, ...] = (
     Param("string.diameter_mm", float, 0.55, "mm", "Table S1", "nylon string diameter", bounds=_POS),
     Param("string.length_mm", float, 380.0, "mm", "Table S1, Text S4",
           "total string length from the tip bead to the force stand", bounds=_POS),
-    Param("string.axial_law", str, "linear", "-", "issue 3 (linear now; Ogden and hysteretic laws plug in later)",
+    Param("string.axial_law", str, "linear", "-",
+          "issue 11: linear (the Ogden tangent at 50 N), ogden (Text S5, Table S3), hysteretic (an Iwan stack on "
+          "string.hysteretic_base_law); ccpj/string_law.py",
           "axial law of the string elements", choices=STRING_LAWS),
+    Param("string.hysteretic_base_law", str, "linear", "-", "issue 11 (linear: the default model's law, so that "
+          "string.loss_factor = 0 is today's model)",
+          "elastic law under the hysteretic string's Iwan stack", choices=ELASTIC_STRING_LAWS),
+    Param("string.loss_factor", float, 0.0, "-",
+          "issue 11: 0 = no string hysteresis (the seed's FE string, Text S5); Text S2 names the string's material "
+          "hysteresis as the damping its FE misses at 90 deg, without a value",
+          "loss factor W_D / (pi F_a x_a) of the hysteretic string in a strain cycle of amplitude "
+          "string.loss_strain_amplitude about any mean", bounds=(0.0, 0.37, True, False)),
+    Param("string.loss_strain_amplitude", float, 1e-3, "-",
+          "issue 11: about the half range of the string strain in a 20 mm bending cycle at 50 N (40 deg, fast: "
+          "tension 49.9 -> 52.4 N, 0.13 % of strain on the linear string)",
+          "strain amplitude at which the hysteretic string's loss factor is string.loss_factor", bounds=(0.0, 0.1, False, True)),
+    Param("string.ogden_fit_file", str, "", "-", "Table S3 when empty; a fit by python3 -m ccpj.string_law fit",
+          "JSON file with the Ogden law's mu_Pa and alpha (empty: Table S3)"),
     Param("string.youngs_modulus_GPa", float, 4.08, "GPa",
           "tangent modulus at 50 N of the Ogden fit of Table S3 (mu in Pa), computed by ccpj.string_law.ogden_tangent_modulus; tests recompute it",
           "Young's modulus of the linear string law", bounds=_POS),
@@ -310,6 +327,9 @@ def validate(cfg: dict) -> dict:
     if s["diameter_mm"] >= b["inner_diameter_mm"]:
         raise ConfigError(f"string.diameter_mm = {_fmt(s['diameter_mm'])}: must be < bead.inner_diameter_mm "
                           f"= {_fmt(b['inner_diameter_mm'])} (the string must pass through the bore)")
+    if "ogden" in (s["axial_law"], s["hysteretic_base_law"] if s["axial_law"] == "hysteretic" else None):
+        from ccpj.string_law import ogden_parameters
+        ogden_parameters(s["ogden_fit_file"])          # refuses a missing or malformed fit file
     beam_mm = b["count"] * b["length_mm"]
     if s["length_mm"] <= beam_mm:
         raise ConfigError(f"string.length_mm = {_fmt(s['length_mm'])}: must exceed the beam length "

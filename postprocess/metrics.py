@@ -49,7 +49,12 @@ def curve_metrics(curve: M.Curve, cfg: dict, window: float = 0.1) -> dict:
             "chatter": M.chatter(curve),
         })
     else:
+        # tensile: stiff while the pretension keeps the joints closed, the string's own stiffness after the
+        # knee; compressive: about one line (the knee fit then finds no halving)
         out["stiffness_N_per_mm"] = M.linear_stiffness(curve) * 1e-3
+        bp = M.breaking_point(curve)
+        out.update({"initial_stiffness_N_per_mm": bp.k_before * 1e-3, "final_stiffness_N_per_mm": bp.k_after * 1e-3,
+                    "knee_force_N": bp.force, "knee_displacement_mm": bp.displacement * 1e3, "knee": bp.breaks})
     if (~curve.loading).sum() >= 1:
         out.update(M.loop_energies(curve))
         out["residual_displacement_mm"] = M.residual_displacement(curve) * 1e3

@@ -36,9 +36,9 @@ def test_the_yade_launcher_finds_the_project(tmp_path):
     assert "test.pretension_N" in res.stderr and "ModuleNotFoundError" not in res.stderr
 
 
-def test_unimplemented_test_type_is_refused(cli, tmp_path):
-    res = cli("yade_scripts/run_test.py", "--test", "tensile", "--out", tmp_path / "t", *FAST)
-    assert res.returncode == 2 and "test.type" in res.stderr
+def test_an_unknown_test_type_is_refused(cli, tmp_path):
+    res = cli("yade_scripts/run_test.py", "--set", "test.type=torsion", "--out", tmp_path / "t", *FAST)
+    assert res.returncode == 2 and "test.type" in res.stderr and "tensile" in res.stderr
     assert not (tmp_path / "t" / "run.json").exists()
 
 

@@ -64,8 +64,8 @@ def test_bad_measured_data_refused_in_one_line(tmp_path, files, words):
 def test_unknown_or_planned_effect_refused(tmp_path):
     write(tmp_path / "m/c/conditions.toml", "[bead]\ncone_angle_deg = 40\n")
     write(tmp_path / "m/c/r1.csv", CURVE)
-    r = run_discrepancy(tmp_path / "m", tmp_path / "o", tmp_path / "cache", "--effects", "string_hysteresis")
-    assert r.returncode == 2 and "issue 11" in r.stderr, r.stderr
+    r = run_discrepancy(tmp_path / "m", tmp_path / "o", tmp_path / "cache", "--effects", "initial_misalignment")
+    assert r.returncode == 2 and "not in the model yet" in r.stderr, r.stderr
     r = run_discrepancy(tmp_path / "m", tmp_path / "o", tmp_path / "cache", "--effects", "bead_frction")
     assert r.returncode == 2 and "allowed: " in r.stderr, r.stderr
 

@@ -74,17 +74,22 @@ class Beam:
     indenter_x: float = 0.0
     bore_planes: list = field(default_factory=list)       # per bead: the two bore-end x in bead frame
     string_lengths: dict = field(default_factory=dict)
+    gravity_axis: int = 2
 
-    def set_gravity(self, g: float) -> None:
-        """Gravity g (m/s2, acting in -z) on the real masses, as permanent forces: on each free bead
+    def set_gravity(self, g: float, axis: int = 2) -> None:
+        """Gravity g (m/s2, acting in -axis: -z for bending, -x for the vertical beam of the
+        tensile and compressive rigs) on the real masses, as permanent forces: on each free bead
         m g, on each string node its real (unscaled) mass times g.  Not NewtonIntegrator.gravity:
         YADE's tally of its non-viscous damping uses the force without that gravity while the
         damping acts on the force with it (ccpj/material_damping.py), and the string nodes'
         masses are scaled."""
+        self.gravity_axis = axis
+        down = V3(0, 0, 0)
+        down[axis] = -g
         for cid in self.bead_ids[1:]:
-            O.forces.setPermF(cid, V3(0, 0, -self.bead_mass * g))
+            O.forces.setPermF(cid, down * self.bead_mass)
         for nid, real in zip(self.node_ids[:-1], self.node_real_mass[:-1]):
-            O.forces.setPermF(nid, V3(0, 0, -real * g))
+            O.forces.setPermF(nid, down * real)
 
     @property
     def tip_id(self) -> int:

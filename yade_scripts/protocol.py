@@ -1,19 +1,23 @@
-"""Loading protocols of the seed's tests, run as YADE simulations.
+"""The shared core of the seed's tests, run as YADE simulations.
 
     engines  ->  pretension (pull the string end to test.pretension_N, hold)
              ->  settle under gravity (damped, until at rest)
-             ->  bending cycle (indenter down test.max_displacement_mm and back)
+             ->  the test's own strokes (bending.py: the indenter 20 mm down and back;
+                 axial.py: the crosshead on the tip bead, tensile 1 mm out, compressive 0.5 mm in)
 
 The simulation is driven from Python in chunks of steps: between chunks the
 protocol sets the prescribed velocities, records a sample and runs the
 stability checks.  A check that fails raises SimulationError: the caller
-writes no curve.
+writes no curve.  A string law other than linear is applied after every step
+(string_elements.py).
 
 Energy books of the cycle (all in J, from the start of loading):
-    W_indenter = dU_bead_contacts + dU_string + dU_guides_indenter + dU_gravity
-                 + D_friction + D_damping + dK
-W_indenter is integrated from the recorded force; elastic energies are
-0.5 F^2 / k summed over the contacts; D_friction is YADE's plastDissip.
+    W_load = dU_bead_contacts + dU_string + dU_guides_indenter + dU_gravity
+             + D_friction + D_damping + D_string + dK
+W_load (column indenter_work_J: the indenter's, or the crosshead's) is integrated
+from the recorded force; elastic energies are 0.5 F^2 / k summed over the contacts
+(the string law's own potential for a non-linear string); D_friction is YADE's
+plastDissip, D_string the hysteretic string's.
 """
 from __future__ import annotations
 
@@ -26,10 +30,11 @@ import numpy as np
 from yade_env import O, wrapper
 
 from ccpj.cli import SimulationError
-from beam_assembly import GRAVITY, INDENT, Beam
-from ccpj.contact_layout import GUIDE_INSET, indenter_rest_height, plane_strain_modulus
+from beam_assembly import GRAVITY, Beam
+from ccpj.contact_layout import GUIDE_INSET, plane_strain_modulus
 from ccpj.half_space import approach_per_joint, merge_probe_contacts
 from ccpj.material_damping import newton_damping
+from string_elements import StringElements, needs_string_update
 
 from yade.minieigenHP import Vector3 as V3  # noqa: E402
 
@@ -139,6 +144,7 @@ class Sample:
     kinetic_energy_J: float
     friction_dissipation_J: float
     damping_dissipation_J: float
+    string_dissipation_J: float = 0.0
     indenter_work_J: float = 0.0
 
 
@@ -157,6 +163,8 @@ class Monitor:
         self.ori0 = [O.bodies[c].state.ori for c in self.beam.bead_ids]
         self.nodes = set(self.beam.node_ids) | {self.beam.anchor_id}
         self.pairs = self.beam.segment_pairs()
+        self.string_elements = None          # set by BeamTest for a non-linear string law
+        self.weightless = set()              # beads whose weight a fixture carries (axial.py: the tip bead)
 
     def contacts(self) -> dict:
         """Elastic energies and every probe contact, in one pass over the interactions."""
@@ -180,6 +188,8 @@ class Monitor:
             else:
                 other_e += e
         probes = np.array(rows, dtype=float).reshape(-1, 7)
+        if self.string_elements is not None:
+            string_e = self.string_elements.stored_energy()
         return {"bead": bead_e, "string": string_e, "other": other_e, "probes": probes,
                 "max_pen": float(probes[:, 1].max()) if len(probes) else 0.0}
 
@@ -243,9 +253,9 @@ class Monitor:
         return acc
 
     def gravity_energy(self) -> float:
-        b = self.beam
-        e = sum(b.bead_mass * GRAVITY * O.bodies[c].state.pos[2] for c in b.bead_ids[1:])
-        e += sum(m * GRAVITY * O.bodies[n].state.pos[2] for n, m in zip(b.node_ids[:-1], b.node_real_mass[:-1]))
+        b, ax = self.beam, self.beam.gravity_axis
+        e = sum(b.bead_mass * GRAVITY * O.bodies[c].state.pos[ax] for c in b.bead_ids[1:] if c not in self.weightless)
+        e += sum(m * GRAVITY * O.bodies[n].state.pos[ax] for n, m in zip(b.node_ids[:-1], b.node_real_mass[:-1]))
         return e
 
     def kinetic_energy(self) -> float:
@@ -296,8 +306,12 @@ class Monitor:
 
 
 # ------------------------------------------------------------ protocol
-class BendingTest:
-    """Pretension, settle, and one indenter cycle of test.max_displacement_mm."""
+class BeamTest:
+    """What every test shares: the time step, the string law, pretension and settling,
+    the strokes of a driven body, the samples with their checks, the energy books.
+    A test names the body it drives and how (``drive``), and its strokes (``cycle``)."""
+
+    gravity_axis = 2                 # -z: the cantilever of the bending rig
 
     def __init__(self, cfg: dict, beam: Beam, progress=None, vtk=None):
         self.cfg, self.beam = cfg, beam
@@ -306,28 +320,41 @@ class BendingTest:
         self.vtk = vtk
         self.checks: dict = {}
         self.samples: list[Sample] = []
+        self.string = None
+        if needs_string_update(cfg["string"]):
+            self.string = StringElements(beam, planned_tension_N=cfg["test"]["pretension_N"])
+            self.mon.string_elements = self.string
         ts = critical_timestep(beam)
         O.dt = cfg["numerics"]["timestep_safety"] * ts["dt_critical_s"]
         self.checks["timestep"] = {**ts, "dt_s": O.dt}
         self.z_rest = self.mon.tip_z()
         self.anchor_x0 = O.bodies[beam.anchor_id].state.pos[0]
+        # the load cell: which body, along which world axis, moving which way (set by drive())
+        self.driven, self.axis, self.direction = beam.indenter_id, 2, -1.0
+
+    def drive(self, body_id: int, axis: int, direction: float) -> None:
+        self.driven, self.axis, self.direction = body_id, axis, direction
 
     # ------------------------------------------------------ helpers
     def _run(self, steps: int) -> float:
-        """Run steps; returns the indenter force averaged over them (what a load cell
-        reads, and what makes W = sum F_mean * dd exact at constant speed)."""
+        """Run steps; returns the driven body's load-cell force averaged over them (what a load
+        cell reads, and what makes W = sum F_mean * dd exact at constant speed): positive when
+        the beam resists the motion."""
         # O.step() in a loop: O.run(n, True) costs ~40 ms of thread hand-over per call
-        n, f_sum, ind = max(1, int(steps)), 0.0, self.beam.indenter_id
+        n, f_sum, body, ax = max(1, int(steps)), 0.0, self.driven, self.axis
+        string = self.string
         for _ in range(n):
             O.step()
-            f_sum += O.forces.f(ind)[2]
+            if string is not None:
+                string.update()
+            f_sum += O.forces.f(body)[ax]
         if not all(math.isfinite(x) for x in O.bodies[self.beam.tip_id].state.pos):
             raise SimulationError("tip bead position is not finite (numerical blow-up)")
         v = self.mon.max_bead_speed()
         if v > MAX_BEAD_SPEED:
             raise SimulationError(f"a bead moves at {v:.3g} m/s (> {MAX_BEAD_SPEED} m/s): energy blow-up; "
                                   f"lower numerics.timestep_safety")
-        return f_sum / n
+        return -self.direction * f_sum / n
 
     def _check_bore(self, when: str) -> float:
         off, k = self.mon.string_out_of_bore()
@@ -336,6 +363,10 @@ class BendingTest:
             raise SimulationError(f"{when}: the string left the bore of bead {k} (axis {off * 1e3:.3f} mm off, "
                                   f"bore radius {limit * 1e3:.3f} mm)")
         return off
+
+    def tip_displacement(self) -> float:
+        """The tip's travel the test reports, m (bending: its deflection, down)."""
+        return self.z_rest - self.mon.tip_z()
 
     # ------------------------------------------------------ pretension
     def pretension(self) -> None:
@@ -363,7 +394,7 @@ class BendingTest:
                 if O.time - t0 > 5 * target / k_string / v_max + 0.5:
                     raise SimulationError(f"pretension: reached {T:.2f} N of {target:.2f} N in {O.time - t0:.2f} s")
         anchor.state.vel = V3(0, 0, 0)
-        self.beam.set_gravity(GRAVITY if self.cfg["test"]["gravity"] else 0.0)
+        self.beam.set_gravity(GRAVITY if self.cfg["test"]["gravity"] else 0.0, self.gravity_axis)
         self.checks["pretension"] = {"anchor_pull_mm": (self.anchor_x0 - anchor.state.pos[0]) * 1e3,
                                      "tension_N": self.mon.tension_base(), "time_s": O.time - t0}
         self.settle()
@@ -410,7 +441,7 @@ class BendingTest:
             time_s=O.time - base["t"], phase=phase, displacement_mm=d * 1e3,
             force_N=force,
             string_tension_N=self.mon.tension_base(), tip_tension_N=self.mon.tension_tip(),
-            tip_deflection_mm=(base["tip_z"] - self.mon.tip_z()) * 1e3,
+            tip_deflection_mm=(self.tip_displacement() - base["tip"]) * 1e3,
             max_probe_overlap_mm=c["max_pen"] * 1e3,
             max_overlap_to_half_space=acc["max_overlap_to_half_space"],
             max_overlap_to_probe_radius=acc["max_overlap_to_probe_radius"],
@@ -418,6 +449,7 @@ class BendingTest:
             gravity_energy_J=self.mon.gravity_energy(), kinetic_energy_J=self.mon.kinetic_energy(),
             friction_dissipation_J=float(en["plastDissip"]) if "plastDissip" in en.keys() else 0.0,
             damping_dissipation_J=float(en["nonviscDamp"]) if "nonviscDamp" in en.keys() else 0.0,
+            string_dissipation_J=(self.string.dissipated_energy() - base["string_dissipation"]) if self.string else 0.0,
         )
         if self.samples:
             p = self.samples[-1]
@@ -426,65 +458,56 @@ class BendingTest:
         self._check_drift(s)
         return s
 
-    def cycle(self) -> list[Sample]:
-        cfg = self.cfg
-        d_max = cfg["test"]["max_displacement_mm"] * 1e-3
-        v = cfg["test"]["indenter_speed_mm_s"] * 1e-3
-        ds = cfg["output"]["sample_every_mm"] * 1e-3
-        ind = O.bodies[self.beam.indenter_id]
-        # bring the indenter onto the tip bead's top surface (no load yet): the faceted surface's own
-        # height under the indenter, not the true radius, which a coarse facet ring lies below (fast: 0.26 mm
-        # of travel in air before the first touch)
-        # The tip bead's outer facets as they are now (a bead may have turned about its axis, and the facet
-        # ring with it), in the world frame.
-        tip = O.bodies[self.beam.tip_id].state
-        tris = [[b.state.pos + b.state.ori * v for v in b.shape.vertices] for b in O.bodies
-                if b is not None and b.isClumpMember and b.clumpId == self.beam.tip_id and b.mask == INDENT
-                and isinstance(b.shape, wrapper.Facet)]
-        tris = np.array([[[v[0], v[1], v[2]] for v in t] for t in tris])
-        z_clear = tip.pos[2] + self.beam.geom.outer_radius + ind.shape.radius + 1e-3
-        z_rest = indenter_rest_height(tris, self.beam.indenter_x, ind.shape.radius, z_clear)
-        ind.state.pos = V3(self.beam.indenter_x, 0, z_rest)
+    def start_cycle(self) -> dict:
+        """Zero the energy tallies and take the baselines the cycle's books start from."""
         O.energy.clear()
         O.trackEnergy = True
-        self.w_load_max = 0.0           # the largest indenter work so far (the drift guard's scale)
-        base = {"t": O.time, "tip_z": self.mon.tip_z()}
-        # baseline of the elastic and potential energies: the cycle starts from here
+        self.w_load_max = 0.0           # the largest loading work so far (the drift guard's scale)
         c0 = self.mon.contacts()
         self.base_energy = {"bead": c0["bead"], "string": c0["string"], "other": c0["other"],
                             "gravity": self.mon.gravity_energy(), "kinetic": self.mon.kinetic_energy()}
-        z0 = ind.state.pos[2]
+        return {"t": O.time, "tip": self.tip_displacement(),
+                "string_dissipation": self.string.dissipated_energy() if self.string else 0.0}
+
+    def strokes(self, d_max: float, speed: float, sample_every: float, base: dict) -> list[Sample]:
+        """Move the driven body d_max out along its direction and back (test.unload), with
+        quarter-cosine speed ramps over the first and last RAMP of each stroke, sampling every
+        ``sample_every`` of travel."""
+        cfg = self.cfg
+        body = O.bodies[self.driven]
+        x0 = body.state.pos[self.axis]
         self._sample("loading", 0.0, base, 0.0)
-        # velocity profile: quarter-cosine ramps over the first/last RAMP of each stroke
         ramp = min(0.5e-3, 0.1 * d_max)
-        steps_per_sample = max(1, int(round(ds / v / O.dt)))
+        steps_per_sample = max(1, int(round(sample_every / speed / O.dt)))
         wall0, last_report = time.time(), 0.0
         vtk_next = 0.0
         strokes = (("loading", 1.0), ("unloading", -1.0)) if cfg["test"]["unload"] else (("loading", 1.0),)
         for phase, sign in strokes:
             while True:
-                d = z0 - ind.state.pos[2]
+                d = self.direction * (body.state.pos[self.axis] - x0)
                 togo = d_max - d if sign > 0 else d
-                if togo <= 1e-9:
+                if togo <= 1e-9 * max(1.0, d_max * 1e3):
                     break
                 done = d if sign > 0 else d_max - d
                 edge = min(done, togo)
-                speed = v * max(0.05, math.sin(0.5 * math.pi * edge / ramp)) if edge < ramp else v
+                v = speed * max(0.05, math.sin(0.5 * math.pi * edge / ramp)) if edge < ramp else speed
                 n = steps_per_sample
-                if speed * n * O.dt > togo:
-                    n = max(1, int(math.ceil(togo / (speed * O.dt))))
-                    speed = togo / (n * O.dt)
-                ind.state.vel = V3(0, 0, -sign * speed)
+                if v * n * O.dt > togo:
+                    n = max(1, int(math.ceil(togo / (v * O.dt))))
+                    v = togo / (n * O.dt)
+                vel = V3(0, 0, 0)
+                vel[self.axis] = self.direction * sign * v
+                body.state.vel = vel
                 f_mean = self._run(n)
-                ind.state.vel = V3(0, 0, 0)
-                d = z0 - ind.state.pos[2]
+                body.state.vel = V3(0, 0, 0)
+                d = self.direction * (body.state.pos[self.axis] - x0)
                 self._sample(phase, d, base, f_mean)
                 if self.vtk is not None and (sign > 0 and d >= vtk_next or sign < 0 and d <= d_max - vtk_next):
                     self.vtk(phase, d)
                     vtk_next += cfg["output"]["vtk_every_mm"] * 1e-3
                 if time.time() - last_report > 10:
                     last_report = time.time()
-                    self.progress(f"{phase} {d * 1e3:6.2f}/{d_max * 1e3:.1f} mm  F={self.samples[-1].force_N:7.3f} N  "
+                    self.progress(f"{phase} {d * 1e3:6.3f}/{d_max * 1e3:.1f} mm  F={self.samples[-1].force_N:7.3f} N  "
                                   f"T={self.samples[-1].string_tension_N:6.2f} N  wall {time.time() - wall0:5.0f} s")
             vtk_next = 0.0
         return self.samples
@@ -496,19 +519,22 @@ class BendingTest:
         d_el = (last.bead_contact_energy_J - b["bead"]) + (last.string_energy_J - b["string"]) + (last.other_elastic_energy_J - b["other"])
         d_g = last.gravity_energy_J - b["gravity"]
         d_k = last.kinetic_energy_J - b["kinetic"]
-        residual = last.indenter_work_J - (d_el + d_g + d_k + last.friction_dissipation_J + last.damping_dissipation_J)
+        residual = last.indenter_work_J - (d_el + d_g + d_k + last.friction_dissipation_J + last.damping_dissipation_J
+                                           + last.string_dissipation_J)
         return residual, d_el, d_g, d_k
 
     def _check_drift(self, s: Sample) -> None:
         """A time step too large for the contacts shows as energy the books cannot place: stop."""
         self.w_load_max = max(self.w_load_max, s.indenter_work_J)
         residual = self._books(s)[0]
-        scale = max(self.w_load_max, ENERGY_DRIFT_FLOOR)
+        scale = max(self.w_load_max, self.drift_floor)
         limit = self.cfg["numerics"]["max_energy_drift"]
         if abs(residual) > limit * scale:
             raise SimulationError(f"{s.phase} at {s.displacement_mm:.2f} mm: the energy books drift by {residual * 1e3:.3f} mJ, "
                                   f"{abs(residual) / scale * 100:.1f} % of the loading work (> {limit * 100:g} %, "
                                   f"numerics.max_energy_drift): lower numerics.timestep_safety")
+
+    drift_floor = ENERGY_DRIFT_FLOOR
 
     def energy_books(self) -> dict:
         s = self.samples
@@ -521,8 +547,10 @@ class BendingTest:
             "indenter_work_J": w, "indenter_work_loading_J": w_load,
             "delta_elastic_J": d_el, "delta_gravity_J": d_g, "delta_kinetic_J": d_k,
             "friction_dissipation_J": last.friction_dissipation_J, "damping_dissipation_J": last.damping_dissipation_J,
+            "string_dissipation_J": last.string_dissipation_J,
             "residual_J": residual, "residual_fraction_of_loading_work": residual / w_load if w_load > 0 else float("nan"),
             "peak_kinetic_fraction_of_loading_work": peak_k / w_load if w_load > 0 else float("nan"),
             "damping_fraction_of_loop": (last.damping_dissipation_J / w) if w > 0 else float("nan"),
+            "string_fraction_of_loop": (last.string_dissipation_J / w) if w > 0 else float("nan"),
             "loss_factor_resin": self.cfg["bead"]["loss_factor"],
         }

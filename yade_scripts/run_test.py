@@ -37,7 +37,7 @@ from ccpj.cli import SimulationError, run_main  # noqa: E402
 from ccpj.half_space import CONTACT_COLUMNS  # noqa: E402
 from ccpj.io import write_csv, write_json, write_text  # noqa: E402
 
-IMPLEMENTED_TESTS = ("bending",)
+IMPLEMENTED_TESTS = ("bending", "tensile", "compressive")
 
 
 def git_commit() -> str:
@@ -68,8 +68,10 @@ def batch_overrides() -> tuple[list[str], str | None]:
 
 def simulate(cfg: dict, out: Path, progress=print) -> dict:
     """Build, pretension, cycle; returns the run record (raises SimulationError)."""
-    from protocol import BendingTest, make_engines
+    from protocol import make_engines
     from beam_assembly import build_beam
+    from bending import BendingTest
+    from axial import AxialTest
     O.reset()
     make_engines(cfg)
     t_wall = time.time()
@@ -83,14 +85,14 @@ def simulate(cfg: dict, out: Path, progress=print) -> dict:
         def vtk(phase, d):
             exporter.exportSpheres(what={"mask": "b.mask"})
             exporter.exportFacets()
-    test = BendingTest(cfg, beam, progress=progress, vtk=vtk)
+    test = (BendingTest if cfg["test"]["type"] == "bending" else AxialTest)(cfg, beam, progress=progress, vtk=vtk)
     record = {"status": "running", "bodies": len(O.bodies), "beads": len(beam.bead_ids),
               "string_nodes": len(beam.node_ids), "checks": test.checks}
     try:
         progress(f"pretension to {cfg['test']['pretension_N']} N (dt = {O.dt:.3g} s, {len(O.bodies)} bodies)")
         test.pretension()
         progress(f"at rest: sag {test.checks['at_rest']['tip_sag_mm']:.4f} mm, tension "
-                 f"{test.checks['at_rest']['tension_base_N']:.2f} N; bending cycle")
+                 f"{test.checks['at_rest']['tension_base_N']:.2f} N; {cfg['test']['type']} cycle")
         iter0, wall0 = O.iter, time.time()
         samples = test.cycle()
         record["cycle_steps"] = O.iter - iter0

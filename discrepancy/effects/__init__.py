@@ -1,5 +1,6 @@
 """The effect library: each candidate effect is one small module here that
-defines ``EFFECT`` (an ``Effect``): its name, the configuration key it sets,
+defines ``EFFECT`` (an ``Effect``): its name, the configuration key it sets
+(and the switch that turns the extension on, if the key alone does not),
 the key's unit and physical bounds, and its off value (the base
 configuration's own value, which leaves today's model unchanged).  A new
 effect is one new file; this package finds it.
@@ -24,6 +25,7 @@ class Effect:
     log_scale: bool               # calibrate on a log scale (a modulus), else linear
     meaning: str
     source: str                   # where the bounds come from
+    switch: tuple[str, ...] = ()  # overrides that turn the extension on (its key then sets how much)
 
     @property
     def unit(self) -> str:
@@ -33,7 +35,7 @@ class Effect:
         return float(C.get(base_cfg, self.key))
 
     def overrides(self, value: float) -> list[str]:
-        return [f"{self.key}={value:.4g}"]
+        return list(self.switch) + [f"{self.key}={value:.4g}"]
 
     def grid(self, n: int) -> list[float]:
         """n calibration points over the bounds (ends included)."""
@@ -44,7 +46,6 @@ class Effect:
 
 
 PLANNED = {
-    "string_hysteresis": "the hysteretic string law of issue 11 (string.axial_law = hysteretic) is not in the model yet",
     "initial_misalignment": "beads that start imperfectly seated are not in the model yet",
 }
 
