@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The main job: bead meshes, the default study (bending at 40 and 90 deg, 50 N),
-# metrics, figures and reports/index.html + reports/summary.csv.
+# the tensile and compressive tests and the string laws (issue 11), the sweeps,
+# the discrepancy study, metrics, figures and reports/index.html + reports/summary.csv.
 #   ./run_all.sh            default resolution
 #   ./run_all.sh --quick    fast resolution (minutes)
 #   ./run_all.sh --force    rerun cases whose outputs are complete
@@ -35,6 +36,12 @@ for a in 40 90; do $PY bead_meshes/generate.py --cone-angle "$a" --out "bead_mes
 echo "== study ($runs)"
 $PY yade_scripts/study.py $quick $force --runs "$runs"
 study_rc=$?
+
+res="default"; [[ -n "$quick" ]] && res="fast"
+echo "== tensile and compressive tests ($runs/axial, $res resolution)"
+$PY benchmarks/axial_physics.py --resolution "$res" --runs "$runs/axial" $force || study_rc=1
+echo "== string laws: Fig. S22, the hysteretic string, the laws in the beam ($runs/string_laws)"
+$PY benchmarks/string_laws.py --resolution "$res" --runs "$runs/string_laws" || study_rc=1
 
 if [[ -n "$sweeps" ]]; then
   echo "== parametric sweeps ($runs/sweeps, Dask local cluster)"

@@ -46,6 +46,15 @@ LAWS = {"linear": [], "ogden": ["string.axial_law=ogden"],
         "hysteretic_0.2": ["string.axial_law=hysteretic", "string.loss_factor=0.2"]}
 
 
+def finish(fig, ax, xlabel: str, ylabel: str, title: str, path: Path) -> None:
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    save_figure(fig, path)
+
+
 def law_of(overrides: list[str]):
     return S.axial_law(C.load(overrides=overrides)["string"])
 
@@ -87,13 +96,8 @@ def pretension_map(runs: Path, resolution: str, beam: bool) -> pd.DataFrame:
         else:
             ax.plot(g.tension_N, g.end_displacement_mm, "-", label=f"{name}, {src}")
     ax.plot(list(NOTES_MM), list(NOTES_MM.values()), "k*", ms=12, label="configuration notes (Fig. S22)")
-    ax.set_xlabel("target pretension (N)")
-    ax.set_ylabel("prescribed end displacement (mm)")
-    ax.set_title("Fig. S22: end displacement of the 380 mm string")
-    ax.legend(fontsize=7)
-    ax.grid(alpha=0.3)
-    save_figure(fig, runs / "pretension_map.png")
-    plt.close(fig)
+    finish(fig, ax, "target pretension (N)", "prescribed end displacement (mm)",
+           "Fig. S22: end displacement of the 380 mm string", runs / "pretension_map.png")
     write_csv(runs / "pretension_map.csv", df)
     return df
 
@@ -115,13 +119,8 @@ def string_loops(runs: Path) -> pd.DataFrame:
                          "relative_error": cyc["loss_factor"] / eta - 1, **half})
             if base == "linear":
                 ax.plot((cyc["strain"] - mean) * 1e3, cyc["tension_N"], label=f"eta = {eta:g}")
-    ax.set_xlabel("strain - strain at 50 N (1e-3)")
-    ax.set_ylabel("tension (N)")
-    ax.set_title("hysteretic string alone, one cycle about 50 N (linear base law)")
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
-    save_figure(fig, runs / "string_loops.png")
-    plt.close(fig)
+    finish(fig, ax, "strain - strain at 50 N (1e-3)", "tension (N)",
+           "hysteretic string alone, one cycle about 50 N (linear base law)", runs / "string_loops.png")
     df = pd.DataFrame(rows)
     write_csv(runs / "string_loops.csv", df)
     return df

@@ -71,6 +71,15 @@ SCHEMA: tuple[Param, ...] = (
           "loss tangent of glassy photopolymer resins at room temperature, DMA at ~1 Hz: 0.03-0.1 (the seed gives none); ccpj/material_damping.py",
           "material loss factor of the resin: rate-independent damping of vibrations (YADE non-viscous damping pi eta / 2); 0 = undamped",
           bounds=(0.0, 0.6, True, False)),
+    Param("bead.seating_gap_mm", float, 0.0, "mm",
+          "issue 12 (initial_misalignment): Text S2 blames the soft start of the measured curves on beads that are "
+          "not perfectly seated (fabrication and assembly imperfection, stronger at low tension); SLA prints of this "
+          "size hold about 0.05-0.1 mm; 0 = the seed's FE, faces seated all over",
+          "initial misalignment: the largest gap between the conical faces of a joint, a wedge from 0 on one side to "
+          "this on the other (azimuth random per joint, bead.seating_gap_seed); the edges touch; the beads settle "
+          "under the pretension", bounds=(0.0, 0.5, True, True)),
+    Param("bead.seating_gap_seed", int, 1, "-", "chosen", "random seed of the joints' gap azimuths",
+          bounds=(0, None, True, None)),
     # -- string (Table S1, Texts S4-S5) -------------------------------------
     Param("string.diameter_mm", float, 0.55, "mm", "Table S1", "nylon string diameter", bounds=_POS),
     Param("string.length_mm", float, 380.0, "mm", "Table S1, Text S4",

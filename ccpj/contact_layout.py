@@ -98,6 +98,7 @@ class Probe:
     radius: float
     kn: float               # N/m
     role: str               # "male_surface", "male_tip_edge", "female_rim_edge"
+    normal: np.ndarray | None = None   # male-surface probes: the male face's outward normal (towards the facets)
 
 
 @dataclass
@@ -323,7 +324,7 @@ def bead_layout(geom: BeadGeometry, E: float, nu: float, string_radius: float,
             # small against its triangle: a probe in the concave cavity must not
             # reach the neighbouring facets
             r_p = float(np.clip(0.5 * inradius, SURFACE_PROBE_MIN_RADIUS, r_surf))
-            probes.append(Probe(centre - r_p * n3(phi), r_p, k_area * area, "male_surface"))
+            probes.append(Probe(centre - r_p * n3(phi), r_p, k_area * area, "male_surface", n3(phi)))
     # edge rings: male tip (C) takes the strip next to the cavity bottom, female rim (A)
     # the strip next to the rim; each ring's springs share the exact strip area
     n_edge = n_az * res.edge_probes_per_segment

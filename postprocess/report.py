@@ -50,12 +50,14 @@ ENERGY_COLUMNS = {
 }
 
 
-def load_runs(root: Path, skip: Path | None = None) -> list[dict]:
-    """Every run folder below ``root``, except those below ``skip`` (the sweeps, reported on their own)."""
+def load_runs(root: Path, skip=None) -> list[dict]:
+    """Every run folder below ``root``, except those below ``skip`` (a folder or a list of them: the sweeps
+    and the other studies, reported on their own)."""
+    skips = [Path(s).resolve() for s in ([] if skip is None else [skip] if isinstance(skip, (str, Path)) else skip)]
     runs = []
     for rj in sorted(root.glob("**/run.json")):
         d = rj.parent
-        if skip is not None and skip.resolve() in d.resolve().parents:
+        if any(s in d.resolve().parents for s in skips):
             continue
         rec = json.loads(rj.read_text())
         m = json.loads((d / "metrics.json").read_text()) if (d / "metrics.json").is_file() else {}
@@ -198,7 +200,8 @@ def discrepancy_section(study: Path, out: Path) -> str:
             f"<div class='wide'>{body}</div>")
 
 
-def write_report(runs, out: Path, sweeps: Path | None = None, discrepancy: Path | None = None) -> Path:
+def write_report(runs, out: Path, sweeps: Path | None = None, discrepancy: Path | None = None,
+                 axial: Path | None = None, string_laws: Path | None = None) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     figs = [f for f in (figure_loops(runs, out), figure_tension(runs, out)) if f]
     figs += [f for f in (figure_energy(r, out) for r in runs) if f]
@@ -227,6 +230,11 @@ def write_report(runs, out: Path, sweeps: Path | None = None, discrepancy: Path 
         parts.append(section(sweeps, out))
     if discrepancy is not None and (discrepancy / "study.csv").is_file():
         parts.append(discrepancy_section(discrepancy, out))
+    from postprocess.axial_report import axial_section, string_laws_section
+    if axial is not None:
+        parts.append(axial_section(axial, out))
+    if string_laws is not None:
+        parts.append(string_laws_section(string_laws, out))
     parts.append("<h2>Resolved configurations and versions</h2>")
     for r in runs:
         rec = r["record"]
@@ -249,8 +257,9 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     sweeps = args.sweeps or args.runs / "sweeps"
     disc = args.discrepancy or args.runs / "discrepancy"
-    runs = [r for r in load_runs(args.runs, skip=sweeps) if disc.resolve() not in r["dir"].resolve().parents]
-    print(f"report: {write_report(runs, args.out, sweeps, disc)} ({len(runs)} runs"
+    axial, laws = args.runs / "axial", args.runs / "string_laws"
+    runs = load_runs(args.runs, skip=[sweeps, disc, axial, laws])
+    print(f"report: {write_report(runs, args.out, sweeps, disc, axial, laws)} ({len(runs)} runs"
           + (f", sweeps of {sweeps}" if sweeps.is_dir() else "") + ")")
     return 0
 

@@ -21,6 +21,10 @@ from discrepancy import effects as EF
 
 BASE = ROOT / "tests" / "data" / "discrepancy_base.toml"
 CONDITIONS = ["a40:bead.cone_angle_deg=40", "a90:bead.cone_angle_deg=90"]
+# the string's own hysteresis hardly shows in 4 mm of bending (the tension changes by a few tenths of a newton:
+# hidden at loss factor 0.25 it gave p = 0.16, no significant discrepancy, on CONDITIONS); a tensile test of
+# 1 mm, past the knee, is the string's own cycle, as a lab would measure it
+CONDITIONS_STRING = ["a90:bead.cone_angle_deg=90", "t40:test.type=tensile,test.max_displacement_mm=1"]
 RECOVERY_TOL = 0.15
 
 
@@ -61,11 +65,9 @@ def test_bad_measured_data_refused_in_one_line(tmp_path, files, words):
     assert words in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
 
 
-def test_unknown_or_planned_effect_refused(tmp_path):
+def test_unknown_effect_refused(tmp_path):
     write(tmp_path / "m/c/conditions.toml", "[bead]\ncone_angle_deg = 40\n")
     write(tmp_path / "m/c/r1.csv", CURVE)
-    r = run_discrepancy(tmp_path / "m", tmp_path / "o", tmp_path / "cache", "--effects", "initial_misalignment")
-    assert r.returncode == 2 and "not in the model yet" in r.stderr, r.stderr
     r = run_discrepancy(tmp_path / "m", tmp_path / "o", tmp_path / "cache", "--effects", "bead_frction")
     assert r.returncode == 2 and "allowed: " in r.stderr, r.stderr
 
@@ -122,11 +124,11 @@ def draw(effect, seed):
             return float(f"{scale[1](u):.3g}")
 
 
-def make_measured(tmp_path, cache, hidden, seed=7):
+def make_measured(tmp_path, cache, hidden, seed=7, conditions=CONDITIONS):
     m = tmp_path / "measured"
     cmd = [PY, "-m", "discrepancy.synthetic", "--out", str(m), "--config", str(BASE), "--cache", str(cache),
            "--seed", str(seed)]
-    for c in CONDITIONS:
+    for c in conditions:
         cmd += ["--condition", c]
     for h in hidden:
         cmd += ["--hidden", h]
@@ -143,12 +145,17 @@ def result_of(tmp_path, cache, measured):
     return res
 
 
-@pytest.mark.parametrize("name, seed", [("bead_friction", 11), ("bead_modulus", 12), ("edge_radius", 13)])
-def test_hidden_effect_is_named_and_recovered(tmp_path, cache, name, seed):
+@pytest.mark.parametrize("name, seed, conditions", [
+    ("bead_friction", 11, CONDITIONS), ("bead_modulus", 12, CONDITIONS), ("edge_radius", 13, CONDITIONS),
+    ("initial_misalignment", 14, CONDITIONS), ("string_hysteresis", 15, CONDITIONS_STRING)])
+def test_hidden_effect_is_named_and_recovered(tmp_path, cache, name, seed, conditions):
     effect = EF.LIBRARY[name]
     value = draw(effect, seed)
-    measured = make_measured(tmp_path, cache, effect.overrides(value))
-    assert "friction" not in (measured / "a40" / "conditions.toml").read_text() or name != "bead_friction"
+    measured = make_measured(tmp_path, cache, effect.overrides(value), conditions=conditions)
+    for c in conditions:
+        # the folders carry nothing of the hidden change
+        text = (measured / c.split(":")[0] / "conditions.toml").read_text()
+        assert effect.key.split(".")[1] not in text and "hysteretic" not in text
     res = result_of(tmp_path, cache, measured)
     assert res["verdict"] == "explained" and res["named_effect"] == name, (value, res["reason"], res["ranking"])
     got = res["parameters"][effect.key]["value"]

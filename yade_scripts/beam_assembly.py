@@ -75,6 +75,7 @@ class Beam:
     bore_planes: list = field(default_factory=list)       # per bead: the two bore-end x in bead frame
     string_lengths: dict = field(default_factory=dict)
     gravity_axis: int = 2
+    seating_gap_azimuths_deg: list = field(default_factory=list)
 
     def set_gravity(self, g: float, axis: int = 2) -> None:
         """Gravity g (m/s2, acting in -axis: -z for bending, -x for the vertical beam of the
@@ -160,6 +161,24 @@ def _member(body, mask: int):
     return body
 
 
+def seating_gaps(cfg: dict) -> dict:
+    """Initial misalignment (bead.seating_gap_mm): joint j's conical faces do not sit flat, a wedge-shaped
+    gap opens from 0 at one azimuth to the amplitude opposite it, g(phi) = A (1 + cos(phi - phi_j)) / 2 with
+    phi_j random per joint (bead.seating_gap_seed).  It is carried by the male-surface probes, moved back
+    from their facets by g along the face normal; the edge rings stay seated, so the joint rests on its
+    edges and on the side where the gap closes, and its faces meet all over only once the joint has turned
+    or the resin has given by the gap (the soft start of Text S2).  A rigid tilt would not do: a tilted
+    but flat face seats again by a rigid motion of the bead."""
+    amp = cfg["bead"]["seating_gap_mm"] * 1e-3
+    rng = np.random.default_rng(cfg["bead"]["seating_gap_seed"])
+    az = rng.uniform(0.0, 2 * math.pi, cfg["bead"]["count"])
+
+    def gap(joint: int, centre) -> float:
+        phi = math.atan2(centre[2], centre[1])
+        return 0.5 * amp * (1.0 + math.cos(phi - az[joint]))
+    return {"amplitude": amp, "azimuth": az[:cfg["bead"]["count"] - 1], "gap": gap}
+
+
 def build_beam(cfg: dict) -> Beam:
     """Create bodies for the beam described by cfg (engines must already be set)."""
     s = si(cfg)
@@ -176,6 +195,8 @@ def build_beam(cfg: dict) -> Beam:
     beam.bead_mass, beam.bead_inertia, beam.centroid_x = mass, (i_ax, i_tr), geom.centroid_x
     L, n = geom.length, s["bead_count"]
     mu_bb = s["mu_bead_bead"]
+    gap_of = seating_gaps(cfg)
+    beam.seating_gap_azimuths_deg = [math.degrees(a) for a in gap_of["azimuth"]]
 
     for k in range(n):
         x0 = k * L
@@ -207,7 +228,10 @@ def build_beam(cfg: dict) -> Beam:
                 continue        # nor the base bead a previous one
             mat = _probe_material(probe_mats, p.kn, p.radius, layout.ks_ratio, mu_bb)
             mask = m["rim_probe"] if p.role == "female_rim_edge" else m["male_probe"]
-            bodies.append(_member(utils.sphere(V3(*(p.center + shift)), p.radius, material=mat), mask))
+            centre = p.center + shift
+            if p.role == "male_surface" and gap_of["amplitude"] > 0:
+                centre = centre - gap_of["gap"](k, p.center) * p.normal
+            bodies.append(_member(utils.sphere(V3(*centre), p.radius, material=mat), mask))
             # joint j lies between beads j and j+1: male probes of bead k press on joint k, rim probes on k-1
             joint = k - 1 if p.role == "female_rim_edge" else k
             where.append((joint, p.role, math.degrees(math.atan2(p.center[2], p.center[1]))))

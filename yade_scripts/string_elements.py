@@ -44,6 +44,10 @@ class StringElements:
         self.hysteretic = isinstance(self.law, HystereticLaw)
         self.elastic = self.law.elastic if self.hysteretic else self.law
         self.inter = [O.interactions[a, b] for a, b in beam.segment_pairs()]
+        # the wrappers of each element's geometry and physics, kept: they point at YADE's live objects, and
+        # fetching them anew every step costs more than the law itself
+        self.geoms = [i.geom for i in self.inter]
+        self.physs = [i.phys for i in self.inter]
         # stress-free as built: the reference length and the penetration depth YADE starts from
         self.L0 = np.array([(O.bodies[a].state.pos - O.bodies[b].state.pos).norm() for a, b in beam.segment_pairs()])
         self.un0 = np.array([i.phys.unp for i in self.inter])
@@ -60,12 +64,12 @@ class StringElements:
         self.tension = np.zeros(len(self.inter))
 
     def update(self) -> None:
-        un = np.array([i.geom.penetrationDepth for i in self.inter])
+        un = np.array([g.penetrationDepth for g in self.geoms])
         self.strain = (self.un0 - un) / self.L0
         stress = self.law.update(self.strain) if self.hysteretic else self.elastic.nominal_stress(self.strain)
         self.tension = self.law.area * stress
-        for i, u, t, k in zip(self.inter, un, self.tension, self.kn):
-            i.phys.unp = float(u + t / k)
+        for ph, u in zip(self.physs, (un + self.tension / self.kn).tolist()):
+            ph.unp = u
 
     def stored_energy(self) -> float:
         """J: the law's potential (and the sliders' springs) over every element."""

@@ -45,9 +45,7 @@ class Effect:
         return [float(f"{p:.4g}") for p in pts]
 
 
-PLANNED = {
-    "initial_misalignment": "beads that start imperfectly seated are not in the model yet",
-}
+PLANNED: dict[str, str] = {}     # effects named by the workflow that the model cannot run yet: name -> why
 
 
 def _discover() -> dict[str, Effect]:
