@@ -370,7 +370,9 @@ def to_toml(cfg: dict) -> str:
 # The YADE model's own version: bumped when a change of the model (not of its configuration) changes what a
 # run computes, so that runs cached by configuration hash are redone (yade_scripts/study.py is_done).
 # 2: the indenter starts on the faceted surface's own height (fast: 0.19 mm of travel in air before).
-MODEL_VERSION = 2
+# 3: receiving skirts: the faces' facets run on past the edges their mating edge rings press near
+#    (ccpj/contact_layout.py), so a turning joint's edge ring stays on the face.
+MODEL_VERSION = 3
 
 
 def config_hash(cfg: dict) -> str:

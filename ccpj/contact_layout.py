@@ -302,8 +302,18 @@ def bead_layout(geom: BeadGeometry, E: float, nu: float, string_radius: float,
     straight = float(np.linalg.norm(f1 - f0))
     strip = min(edge_strip_width(layer, geom.edge_radius), MAX_EDGE_STRIP_FRACTION * straight)
     band_pts_female = [f0 + uF * s for s in np.linspace(strip, straight - strip, res.bands + 1)]
-    female_facets = np.array(_strip_triangles(f0, f1, n_az, phase))
-    male_facets = np.array(_strip_triangles(m0, m1, n_az, phase))
+    # receiving skirts: each face's facets run on past the edge its mating edge ring presses near, so that
+    # the ring stays on the face as a joint turns.  Ending at the bead's edge, as until issue 10 (model
+    # version 2), the facet ring is a polygon inscribed in that edge: a rim probe seated on it sat on the
+    # chord's very boundary (0.25 mm inside the true radius at 12 segments), and the first outward roll of
+    # a turning joint took it over the boundary, where YADE's sphere-facet contact turns its normal from
+    # the face's towards the edge's: the flat joint's pivot slid off its edge (the 90 deg snap).  The skirt
+    # is receiving surface only: nothing but the mating ring can touch it (collision masks).
+    m1_skirt = m1 + uM * max(0.0, ((geom.outer_radius + r_edge) / math.cos(math.pi / n_az) - m1[1]) / uM[1])
+    reach = min(r_edge, f1[1] - 0.5 * geom.inner_radius)        # inwards, short of the axis
+    f1_skirt = f1 + uF * max(0.0, reach / -uF[1])
+    female_facets = np.array(_strip_triangles(f0, f1_skirt, n_az, phase))
+    male_facets = np.array(_strip_triangles(m0, m1_skirt, n_az, phase))
 
     # outward normal of the male face in the (x, r) plane (points into the next bead's cavity)
     # (uM rotated by -90 deg: +x and +r components, away from the bead's material)

@@ -96,3 +96,27 @@ def test_surface_height_is_the_facet_ring_under_the_indenter(res):
     h = surface_height(lay.outer_facets, g.length - 7.5e-3, 0.0)
     assert g.outer_radius * math.cos(math.pi / max(n_ring, 3)) - 1e-9 <= h <= g.outer_radius + 1e-12
     assert math.isnan(surface_height(lay.outer_facets, 10.0, 0.0))      # off the bead: no surface
+
+
+@pytest.mark.parametrize("res", ["fast", "default"])
+@pytest.mark.parametrize("angle", [40, 90])
+def test_edge_rings_stay_on_the_face_as_the_joint_turns(angle, res):
+    """The receiving skirts (model version 3): an edge probe's contact stays on the mating face, not on
+    a facet's boundary, even when the probe rolls outwards (rim) or inwards (tip) by a fifth of its radius
+    (a joint turned by about 11 deg).  Without them the fast 90 deg rim probes sat on the chord's very
+    boundary, and YADE's sphere-facet contact turned their normals over the edge: the pivot slid off."""
+    from ccpj.contact_layout import _point_triangle
+    g = BeadGeometry.from_mm(15, 15, 0.78, angle, 0.05)
+    lay = bead_layout(g, E, NU, RS, res, 0.3e-3)
+    shift = np.array([g.length, 0.0, 0.0])
+    for p in lay.probes:
+        if p.role == "male_surface":
+            continue
+        radial = np.array([0.0, p.center[1], p.center[2]]) / math.hypot(p.center[1], p.center[2])
+        if p.role == "female_rim_edge":
+            c, facets = p.center + shift + 0.2 * p.radius * radial, lay.male_facets
+        else:
+            c, facets = p.center - 0.2 * p.radius * radial, lay.female_facets + shift
+        dist, d, n, near = min((_point_triangle(c, t) for t in facets), key=lambda x: x[0])
+        foot = c - d * n
+        assert np.linalg.norm(foot - near) < 1e-12, (p.role, res)
