@@ -75,10 +75,10 @@ SCHEMA: tuple[Param, ...] = (
           "issue 12 (initial_misalignment): Text S2 blames the soft start of the measured curves on beads that are "
           "not perfectly seated (fabrication and assembly imperfection, stronger at low tension); SLA prints of this "
           "size hold about 0.05-0.1 mm; 0 = the seed's FE, faces seated all over",
-          "initial misalignment: the largest gap between the conical faces of a joint, a wedge from 0 on one side to "
-          "this on the other (azimuth random per joint, bead.seating_gap_seed); the edges touch; the beads settle "
-          "under the pretension", bounds=(0.0, 0.5, True, True)),
-    Param("bead.seating_gap_seed", int, 1, "-", "chosen", "random seed of the joints' gap azimuths",
+          "initial misalignment: the largest gap at the rim between the conical faces of a joint, which touch at the "
+          "male tip and open linearly towards the rim (each joint's own gap drawn in [half, all] of this, "
+          "bead.seating_gap_seed); the beads settle under the pretension", bounds=(0.0, 0.5, True, True)),
+    Param("bead.seating_gap_seed", int, 1, "-", "chosen", "random seed of the joints' own gaps",
           bounds=(0, None, True, None)),
     # -- string (Table S1, Texts S4-S5) -------------------------------------
     Param("string.diameter_mm", float, 0.55, "mm", "Table S1", "nylon string diameter", bounds=_POS),

@@ -98,7 +98,7 @@ class Probe:
     radius: float
     kn: float               # N/m
     role: str               # "male_surface", "male_tip_edge", "female_rim_edge"
-    normal: np.ndarray | None = None   # male-surface probes: the male face's outward normal (towards the facets)
+    normal: np.ndarray | None = None   # male-surface and rim probes: the male face's outward normal at the probe
 
 
 @dataclass
@@ -348,7 +348,7 @@ def bead_layout(geom: BeadGeometry, E: float, nu: float, string_radius: float,
         tip = seat_on_facets(_revolve_point(*cC, phi), r_edge, female_facets + shift)
         rim = seat_on_facets(_revolve_point(*cA, phi) + shift, r_edge, male_facets) - shift
         probes.append(Probe(tip, r_edge, k_area * strip_tip / n_edge, "male_tip_edge"))
-        probes.append(Probe(rim, r_edge, k_area * strip_rim / n_edge, "female_rim_edge"))
+        probes.append(Probe(rim, r_edge, k_area * strip_rim / n_edge, "female_rim_edge", n3(phi)))
 
     # bore guides, at both ends of the bore
     guides = []

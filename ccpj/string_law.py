@@ -16,7 +16,7 @@ length.  Three laws, chosen by ``string.axial_law``:
                 unit; in Pa, mu0 = 2.7e8 Pa > 0, 50 N is reached at stretch 1.126
                 (47.9 mm on 380 mm) and 120 N at 1.174 (66.1 mm): the 48 and 66 mm
                 of Fig. S22.  Read in MPa (1e6 larger) 50 N would need a stretch of
-                1.0000001: the table is in Pa.
+                1.0000003: the table is in Pa.
 
 ``hysteretic``  the elastic law above (``string.hysteretic_base_law``) in parallel
                 with an Iwan stack: N = 8 Jenkins elements (a spring and a slider

@@ -33,6 +33,8 @@ HIDDEN = {
     "hidden_bead_friction": ["friction.bead_bead=0.22"],
     "hidden_bead_modulus": ["bead.youngs_modulus_GPa=1.2"],
     "hidden_edge_radius": ["bead.edge_radius_mm=0.6"],
+    "hidden_string_hysteresis": ["string.axial_law=hysteretic", "string.loss_factor=0.15"],
+    "hidden_misalignment": ["bead.seating_gap_mm=0.05"],
     "negative_control": [],
 }
 # Table S2 (40 deg beads, 50 N): the experiment's apparent bending modulus and loss factor

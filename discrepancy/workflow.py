@@ -133,7 +133,10 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
     progress(f"discrepancy: {len(conditions)} condition(s), {len(effects)} candidate(s), "
              f"{runs_needed(len(conditions), len(effects), grid_points)} model runs at most")
     # the model as it stands and every candidate's grid in one batch: both cores stay busy
-    grids = {e.name: e.grid(grid_points) for e in effects}
+    # a grid point at the effect's off value is the model as it stands, which the baseline runs already
+    # (string_hysteresis at 0: a configuration of another hash, the same model bit for bit)
+    offs = {e.name: e.off_value(model.config(conditions[0])) for e in effects}
+    grids = {e.name: [v for v in e.grid(grid_points) if abs(v - offs[e.name]) > 1e-12] for e in effects}
     grid_points_list = [(c, e.overrides(v)) for e in effects for v in grids[e.name] for c in conditions]
     every = model.evaluate([(c, []) for c in conditions] + grid_points_list, "baseline+calibration")
     base, feats = every[:len(conditions)], iter(every[len(conditions):])
@@ -154,7 +157,7 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
                 evaluated[e.name].append((v, {c.name: next(feats) for c in conditions}))
             # the model as it stands is the point of every axis at the effect's off value: free, and often
             # the run nearest the truth
-            off = e.off_value(model.config(conditions[0]))
+            off = offs[e.name]
             if all(abs(off - v) > 1e-12 for v, _ in evaluated[e.name]):
                 evaluated[e.name].append((off, dict(base_by_cond)))
         # refinement: the leading candidates get a verifying run at the surrogate's minimum, REFINE times

@@ -39,7 +39,7 @@ def figure_axial(folder: Path, df: pd.DataFrame, out: Path) -> str | None:
             ax.set_xlabel("crosshead travel (mm)")
             ax.set_ylabel("force (N)")
             ax.grid(alpha=0.3)
-            ax.legend(fontsize=7, title="pretension")
+            ax.legend(fontsize=7, title="pretension", loc="center right" if t == "tensile" else "upper left")
     fig.tight_layout()
     save_figure(fig, out / "axial_tests.png")
     write_csv(out / "axial_tests_curves.csv", pd.concat(rows))

@@ -47,6 +47,7 @@ ENERGY_COLUMNS = {
     "gravity_energy_J": "potential (gravity)",
     "kinetic_energy_J": "kinetic",
     "damping_dissipation_J": "resin damping (bead.loss_factor)",
+    "string_dissipation_J": "string hysteresis (string.loss_factor)",
 }
 
 
@@ -114,7 +115,8 @@ def figure_energy(run, out: Path) -> str | None:
     cols = []
     for col, label in ENERGY_COLUMNS.items():
         if col in c.columns:
-            y = c[col] - (base[col] if col not in ("indenter_work_J", "friction_dissipation_J", "damping_dissipation_J") else 0)
+            y = c[col] - (base[col] if col not in ("indenter_work_J", "friction_dissipation_J", "damping_dissipation_J",
+                                                   "string_dissipation_J") else 0)
             ax.plot(t, y * 1e3, lw=1.3, label=label)
             cols.append(col)
     ax.set_xlabel(f"indenter path along the cycle (mm): down to {d_max:.0f}, then back")

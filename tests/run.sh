@@ -7,4 +7,5 @@ set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
 "$here/install_deps.sh"
 cd "$here"
-exec /usr/bin/python3.11 -m pytest -q -p no:cacheprovider tests "$@"
+# --durations: the slowest tests and their times end the log (the suite must stay under 20 minutes)
+exec /usr/bin/python3.11 -m pytest -q -p no:cacheprovider --durations=12 tests "$@"

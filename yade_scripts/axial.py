@@ -22,6 +22,8 @@ from yade_env import O
 
 from protocol import BeamTest, Sample
 
+from yade.minieigenHP import Vector3 as V3  # noqa: E402
+
 SAMPLES_PER_STROKE = 200      # a 1 mm stroke at output.sample_every_mm = 0.05 would have 20 points
 
 
@@ -41,9 +43,9 @@ class AxialTest(BeamTest):
         # the crosshead grips the tip bead: from now on its motion is prescribed (and takes no damping);
         # its weight is carried by the crosshead, not read by the load cell
         tip.state.blockedDOFs = "xyzXYZ"
-        tip.state.vel = tip.state.angVel = tip.state.vel * 0
+        tip.state.vel, tip.state.angVel = V3(0, 0, 0), V3(0, 0, 0)
         tip.state.isDamped = False
-        O.forces.setPermF(self.beam.tip_id, tip.state.vel * 0)
+        O.forces.setPermF(self.beam.tip_id, V3(0, 0, 0))
         self.mon.weightless.add(self.beam.tip_id)
         direction = 1.0 if cfg["test"]["type"] == "tensile" else -1.0
         self.drive(self.beam.tip_id, axis=0, direction=direction)

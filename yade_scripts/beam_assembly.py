@@ -75,7 +75,7 @@ class Beam:
     bore_planes: list = field(default_factory=list)       # per bead: the two bore-end x in bead frame
     string_lengths: dict = field(default_factory=dict)
     gravity_axis: int = 2
-    seating_gap_azimuths_deg: list = field(default_factory=list)
+    seating_gaps_mm: list = field(default_factory=list)   # per joint, the gap at the rim (initial misalignment)
 
     def set_gravity(self, g: float, axis: int = 2) -> None:
         """Gravity g (m/s2, acting in -axis: -z for bending, -x for the vertical beam of the
@@ -161,22 +161,26 @@ def _member(body, mask: int):
     return body
 
 
-def seating_gaps(cfg: dict) -> dict:
-    """Initial misalignment (bead.seating_gap_mm): joint j's conical faces do not sit flat, a wedge-shaped
-    gap opens from 0 at one azimuth to the amplitude opposite it, g(phi) = A (1 + cos(phi - phi_j)) / 2 with
-    phi_j random per joint (bead.seating_gap_seed).  It is carried by the male-surface probes, moved back
-    from their facets by g along the face normal; the edge rings stay seated, so the joint rests on its
-    edges and on the side where the gap closes, and its faces meet all over only once the joint has turned
-    or the resin has given by the gap (the soft start of Text S2).  A rigid tilt would not do: a tilted
-    but flat face seats again by a rigid motion of the bead."""
+def seating_gaps(cfg: dict, geom: BeadGeometry) -> dict:
+    """Initial misalignment (bead.seating_gap_mm): joint j's conical faces do not match (a cone-angle
+    mismatch of fabrication), so they touch first at the male tip and open towards the rim, the gap
+    growing linearly with the distance from the axis: g(rho) = A_j (rho - R_i) / (R_o - R_i), with A_j
+    drawn per joint in [A/2, A] (bead.seating_gap_seed).  The rim ring and the male-surface probes are
+    moved back from their facets by g along the male face's normal; the tip ring stays seated.  At rest
+    a joint sits on its tip ring (and wherever the pretension has closed the gap), and it carries a
+    bending moment with its full face only once it has turned by about A_j / R_o or the resin has given
+    by the gap: the soft start of Text S2, stronger at low tension (the pretension closes less of it).
+    (A gap carried by the surface probes alone, until model version 3's skirts, showed at 90 deg only
+    because the rim ring sat inside its true radius; a uniform tilt would seat again by a rigid motion.)"""
     amp = cfg["bead"]["seating_gap_mm"] * 1e-3
     rng = np.random.default_rng(cfg["bead"]["seating_gap_seed"])
-    az = rng.uniform(0.0, 2 * math.pi, cfg["bead"]["count"])
+    a_joint = amp * rng.uniform(0.5, 1.0, max(cfg["bead"]["count"] - 1, 1))
+    r_in, r_out = geom.inner_radius, geom.outer_radius
 
     def gap(joint: int, centre) -> float:
-        phi = math.atan2(centre[2], centre[1])
-        return 0.5 * amp * (1.0 + math.cos(phi - az[joint]))
-    return {"amplitude": amp, "azimuth": az[:cfg["bead"]["count"] - 1], "gap": gap}
+        rho = math.hypot(centre[1], centre[2])
+        return float(a_joint[joint] * np.clip((rho - r_in) / (r_out - r_in), 0.0, 1.0))
+    return {"amplitude": amp, "per_joint_mm": [float(a) * 1e3 for a in a_joint], "gap": gap}
 
 
 def build_beam(cfg: dict) -> Beam:
@@ -195,8 +199,8 @@ def build_beam(cfg: dict) -> Beam:
     beam.bead_mass, beam.bead_inertia, beam.centroid_x = mass, (i_ax, i_tr), geom.centroid_x
     L, n = geom.length, s["bead_count"]
     mu_bb = s["mu_bead_bead"]
-    gap_of = seating_gaps(cfg)
-    beam.seating_gap_azimuths_deg = [math.degrees(a) for a in gap_of["azimuth"]]
+    gap_of = seating_gaps(cfg, geom)
+    beam.seating_gaps_mm = gap_of["per_joint_mm"] if gap_of["amplitude"] > 0 else []
 
     for k in range(n):
         x0 = k * L
@@ -229,8 +233,10 @@ def build_beam(cfg: dict) -> Beam:
             mat = _probe_material(probe_mats, p.kn, p.radius, layout.ks_ratio, mu_bb)
             mask = m["rim_probe"] if p.role == "female_rim_edge" else m["male_probe"]
             centre = p.center + shift
-            if p.role == "male_surface" and gap_of["amplitude"] > 0:
+            if gap_of["amplitude"] > 0 and p.role == "male_surface":        # bead k's probes on joint k
                 centre = centre - gap_of["gap"](k, p.center) * p.normal
+            elif gap_of["amplitude"] > 0 and p.role == "female_rim_edge":   # bead k's rim on joint k - 1
+                centre = centre + gap_of["gap"](k - 1, p.center) * p.normal
             bodies.append(_member(utils.sphere(V3(*centre), p.radius, material=mat), mask))
             # joint j lies between beads j and j+1: male probes of bead k press on joint k, rim probes on k-1
             joint = k - 1 if p.role == "female_rim_edge" else k

@@ -88,8 +88,8 @@ def simulate(cfg: dict, out: Path, progress=print) -> dict:
     test = (BendingTest if cfg["test"]["type"] == "bending" else AxialTest)(cfg, beam, progress=progress, vtk=vtk)
     record = {"status": "running", "bodies": len(O.bodies), "beads": len(beam.bead_ids),
               "string_nodes": len(beam.node_ids), "checks": test.checks}
-    if cfg["bead"]["seating_gap_mm"] > 0:
-        record["seating_gap_azimuths_deg"] = beam.seating_gap_azimuths_deg     # per joint, where the gap is widest
+    if beam.seating_gaps_mm:
+        record["seating_gaps_mm"] = beam.seating_gaps_mm         # per joint, the gap at the rim
     try:
         progress(f"pretension to {cfg['test']['pretension_N']} N (dt = {O.dt:.3g} s, {len(O.bodies)} bodies)")
         test.pretension()

@@ -17,9 +17,9 @@ free string behind the base (one element: its strain is uniform).
 
 The linear law needs none of this: YADE's kn = E A / L0 already is it; nor does a
 hysteretic string of zero loss on the linear law, which then is today's model
-exactly (through the update it would equal it only to rounding, and a 90 deg
-beam's pivot snap amplifies 1e-13 N into a different curve: measured, F_max 3.88 vs
-3.02 N at fast resolution).
+exactly (through the update it would equal it only to rounding; before the receiving
+skirts of model version 3 the 90 deg beam's pivot snap amplified that into a different
+curve: F_max 3.88 vs 3.02 N at fast resolution).
 """
 from __future__ import annotations
 
