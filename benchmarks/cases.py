@@ -9,7 +9,6 @@ case's run record and metrics.
 """
 from __future__ import annotations
 
-import subprocess
 import sys
 import time
 from concurrent.futures import ThreadPoolExecutor
@@ -19,32 +18,23 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "yade_scripts"))
 
-from ccpj import config as C  # noqa: E402
 from ccpj.io import read_run_record  # noqa: E402
-from postprocess.metrics import run_dir_metrics  # noqa: E402
-from study import is_done  # noqa: E402
 
 PY = "/usr/bin/python3.11"
 
 
 def run_case(name: str, overrides: list[str], runs: Path, force: bool = False) -> dict:
-    """One case; returns {"name", "status", "record", "metrics", "skipped", "wall_s"}."""
-    out = runs / name
-    cfg = C.load(overrides=overrides)
-    skipped = not force and is_done(out, cfg)
+    """One case; returns {"name", "status", "record", "metrics", "skipped", "wall_s"}.  Run by the
+    sweeps' case runner (sweep/case.py): skipped when done for this configuration, and locked while it
+    runs, so that two benchmark processes reaching one case never write into one folder (two
+    string_laws.py runs did, 16 December); its log is RUNS/<case>/log.txt."""
+    from sweep.case import run_case as run_one
     t = time.time()
-    if not skipped:
-        cmd = [PY, str(ROOT / "yade_scripts" / "run_test.py"), "--out", str(out)]
-        for o in overrides:
-            cmd += ["--set", o]
-        with open(runs / f"{name}.log", "w") as log:
-            subprocess.call(cmd, stdout=log, stderr=subprocess.STDOUT)
-    rec = read_run_record(out)
-    res = {"name": name, "status": rec.get("status", "missing"), "record": rec, "metrics": None,
-           "skipped": skipped, "wall_s": time.time() - t}
-    if res["status"] == "ok":
-        res["metrics"] = run_dir_metrics(out, None, 0.1)
-    return res
+    row = run_one(str(ROOT), PY, name, list(overrides), None, str(runs / name), force)
+    rec = read_run_record(runs / name)
+    status = rec.get("status", "missing") if not row["failure"].startswith("exit") else "failed"
+    return {"name": name, "status": status, "record": rec or {"failure": row["failure"]},
+            "metrics": row["metrics"] or None, "skipped": row["skipped"], "wall_s": time.time() - t}
 
 
 def run_cases(cases: dict, runs: Path, workers: int = 2, force: bool = False) -> dict:
