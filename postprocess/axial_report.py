@@ -83,6 +83,33 @@ def string_laws_section(folder: Path, out: Path) -> str:
     parts.append("<p>One strain cycle of the hysteretic string alone about the 50 N stretch: the loop's loss factor "
                  "against the parameter.</p>" + _table(pd.read_csv(folder / "string_loops.csv")))
     if (folder / "beam_laws.csv").is_file():
-        parts.append("<p>The laws in the bending beam (50 N).</p>"
-                     + _table(pd.read_csv(folder / "beam_laws.csv").drop(columns=["failure"], errors="ignore")))
+        df = pd.read_csv(folder / "beam_laws.csv")
+        fig = figure_beam_laws(folder, df, out)
+        parts.append("<p>The laws in the bending beam (50 N).</p>" + (f"<img src='{fig}'>" if fig else "")
+                     + _table(df.drop(columns=["failure"], errors="ignore")))
     return "".join(parts)
+
+
+def figure_beam_laws(folder: Path, df: pd.DataFrame, out: Path) -> str | None:
+    """The bending loops of each string law, one panel per cone angle (the 90 deg loop is where the
+    string's hysteresis shows, Text S2)."""
+    ok = df[df.status == "ok"]
+    if not len(ok):
+        return None
+    angles = sorted(set(ok.cone_angle_deg))
+    fig, axes = plt.subplots(1, len(angles), figsize=(5.4 * len(angles), 3.9), squeeze=False)
+    rows = []
+    for ax, a in zip(axes[0], angles):
+        for r in ok[ok.cone_angle_deg == a].itertuples():
+            c = pd.read_csv(folder / "beam" / f"bending_a{a}_{r.law}" / "curve.csv")
+            ax.plot(c.displacement_mm, c.force_N, lw=1.2, label=f"{r.law} (eta {r.loss_factor:.3f})")
+            rows.append(c.assign(law=r.law, cone_angle_deg=a)[["cone_angle_deg", "law", "phase", "displacement_mm", "force_N"]])
+        ax.set_title(f"bending, {a:g} deg, 50 N: string laws")
+        ax.set_xlabel("indenter travel (mm)")
+        ax.set_ylabel("force (N)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    save_figure(fig, out / "string_laws_loops.png")
+    write_csv(out / "string_laws_loops.csv", pd.concat(rows))
+    return "string_laws_loops.png"
