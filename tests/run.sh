@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The test command: installs what is missing, then runs the whole suite
-# (reduced resolutions; under 20 minutes on 2 cores).
+# (reduced resolutions; 17-25 minutes here on 2 cores, see README).
 #   bash tests/run.sh            all tests
 #   bash tests/run.sh -k mesh    any pytest arguments
 set -euo pipefail
