@@ -1,6 +1,6 @@
 """Issue 10, item 3: is the bending cycle quasi-static and smooth?  For 40 and 90 deg at
-50 N: the cycle as configured, with the indenter speed halved, and with the time step
-halved; then the changes of E_app, loss factor, loop area, F(20 mm) and residual travel
+50 N: the cycle as configured, with the indenter speed halved, with the time step
+halved, and with the beads' true mass (numerics.bead_density_scale = 1); then the changes of E_app, loss factor, loop area, F(20 mm) and residual travel
 (limits 3 %, 0.02 on the loss factor), and per run the chatter (RMS of the loading force
 about its 1 mm running mean between 2 and 19 mm, limit 3 %), the peak kinetic energy
 (limit 1 % of the loading work), the energy books (limit 3 %) and the resin damping's
@@ -37,6 +37,7 @@ def main() -> int:
         cases[f"a{a}_50N"] = base
         cases[f"a{a}_50N_speed_half"] = base + ["test.indenter_speed_mm_s=25"]
         cases[f"a{a}_50N_dt_half"] = base + ["numerics.timestep_safety=0.4"]
+        cases[f"a{a}_50N_unscaled"] = base + ["numerics.bead_density_scale=1"]   # the beads' true inertia
         if args.with_120:
             cases[f"a{a}_120N"] = base + ["test.pretension_N=120"]
     res = run_cases(cases, args.runs)
@@ -60,7 +61,7 @@ def main() -> int:
               + (f"   OUT: {', '.join(bad)}" if bad else ""))
     for a in args.angles:
         base = res[f"a{a}_50N"]
-        for v in ("speed_half", "dt_half"):
+        for v in ("speed_half", "dt_half", "unscaled"):
             r = res[f"a{a}_50N_{v}"]
             if base["status"] != "ok" or r["status"] != "ok":
                 continue

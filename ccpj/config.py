@@ -132,10 +132,15 @@ SCHEMA: tuple[Param, ...] = (
           "on one probe: 0.2 mm stopped that cycle at 7.5 mm)",
           "smallest radius of the edge-probe spheres (geometry only: their stiffness is set per probe)",
           bounds=(0.0, 1.0, False, True)),
-    Param("numerics.timestep_safety", float, 0.8, "-",
-          "issue 10: the critical step of protocol.critical_timestep is an upper bound of the highest frequency "
-          "(every probe spring loaded, grounded, doubled: a Gershgorin bound), so 0.8 of it is stable; 0.9 gave the "
-          "same fast 90 deg figures as 0.3 (yade-facts.md); numerics.max_energy_drift guards it",
+    Param("numerics.timestep_rule", str, "contacts", "-",
+          "issue 10, item 5 (yade_scripts/timestep.py; grounded_bound until then)",
+          "how the critical step is found: the assembled stiffness of the contacts present, re-evaluated as they "
+          "change (contacts), or a bound from every probe loaded, grounded and doubled (grounded_bound)",
+          choices=("contacts", "grounded_bound")),
+    Param("numerics.timestep_safety", float, 0.6, "-",
+          "issue 10 (benchmarks/quasi_static.py, README): of the contacts rule's 2 / omega_max, 1.1 blows up and 0.95 "
+          "holds (tests/test_beam_yade.py); 0.8 lets the fast 90 deg hinge ring (loop 1.44 mJ, 52 % of it resin "
+          "damping) where 0.6, 0.4 and 0.2 agree (0.832, 0.828, 0.830 mJ)",
           "fraction of the critical time step used", bounds=(0.0, 1.0, False, True)),
     Param("numerics.pretension_speed_mm_s", float, 1000.0, "mm/s",
           "issue 10 (200 until then; the string's waves run at ~190 m/s, the pull slows over its last 20 %)",
@@ -145,6 +150,12 @@ SCHEMA: tuple[Param, ...] = (
           "issue 10 (a guard against blow-ups, which grow by orders of magnitude; a 20 mm cycle's books close within 0.4 %)",
           "a run stops when its energy books' residual exceeds this fraction of the indenter's loading work "
           "(of at least 5 mJ)", bounds=(0.0, 1.0, False, True)),
+    Param("numerics.bead_density_scale", float, 2.0, "-",
+          "issue 10, item 5: mass scaling for quasi-static DEM (the string's x100 is the same device). Against the true "
+          "mass (benchmarks/quasi_static.py) x2 moved the fast 40 deg E_app by 0.4 %; x4 by 2.2 % and the residual "
+          "travel by 24 %, and the string nodes then set the step anyway",
+          "mass and inertia of the beads times this (their weight stays the real one): the step grows with its "
+          "square root", bounds=(1.0, None, True, None)),
     Param("numerics.string_density_scale", float, 100.0, "-", "yade-facts.md (x100 left F(20 mm) unchanged, 4.75 vs 4.74 N)",
           "mass scaling of the string nodes to lift the time step", bounds=_POS),
     Param("numerics.max_overlap_to_half_space", float, 1.5, "-",

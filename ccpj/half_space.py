@@ -58,15 +58,38 @@ def influence_matrix(points: np.ndarray, areas: np.ndarray, e_prime: float) -> n
     return c
 
 
+class InfluenceCache:
+    """Keeps each joint's influence matrix while the same probes touch (a run samples its contacts
+    hundreds of times, and the matrix costs most of a sample); rebuilt after ``refresh`` uses, since
+    the contact points drift as the joint turns (by micrometres between samples)."""
+
+    def __init__(self, refresh: int = 10):
+        self.refresh, self.entries = refresh, {}
+
+    def matrix(self, joint: int, key: bytes, build) -> np.ndarray:
+        entry = self.entries.get(joint)
+        if entry is None or entry[0] != key or entry[1] >= self.refresh:
+            entry = [key, 0, build()]
+            self.entries[joint] = entry
+        entry[1] += 1
+        return entry[2]
+
+
 def approach_per_joint(joint: np.ndarray, points: np.ndarray, kn: np.ndarray, force: np.ndarray,
-                       e_prime: float, layer_thickness: float) -> np.ndarray:
+                       e_prime: float, layer_thickness: float, probe_id: np.ndarray | None = None,
+                       cache: InfluenceCache | None = None) -> np.ndarray:
     """Half-space approach (m) at each probe under the forces of its own joint's probes: one row per
     probe (its joint, contact point in m, Winkler stiffness kn, normal force).  The patch of a probe
-    is A = kn t_c / E' (the Winkler mapping of ccpj.contact_layout)."""
+    is A = kn t_c / E' (the Winkler mapping of ccpj.contact_layout).  With a cache (and the probes'
+    ids) a joint's matrix is reused while the same probes touch."""
     w = np.zeros(len(force))
     for j in np.unique(joint):
         sel = joint == j
-        w[sel] = influence_matrix(points[sel], kn[sel] * layer_thickness / e_prime, e_prime) @ force[sel]
+
+        def build(sel=sel):
+            return influence_matrix(points[sel], kn[sel] * layer_thickness / e_prime, e_prime)
+        c = build() if cache is None else cache.matrix(int(j), np.asarray(probe_id)[sel].tobytes(), build)
+        w[sel] = c @ force[sel]
     return w
 
 

@@ -102,3 +102,17 @@ def test_energy_books_close(short_cycle_90):
     assert res.returncode == 0
     eb = json.loads((out / "run.json").read_text())["energy_books"]
     assert abs(eb["residual_fraction_of_loading_work"]) < 0.03
+
+
+@pytest.mark.parametrize("angle", ["40"])
+def test_the_contacts_time_step_is_the_real_stability_limit(cli, angle):
+    """timestep.py's omega_max from the contacts present: 0.95 of 2 / omega_max stays at rest,
+    1.1 of it blows up within 1000 steps (leap-frog's limit is omega dt = 2); so the step is
+    neither a loose bound nor optimistic."""
+    def grow(fraction):
+        res = cli("tests/yade_probes/timestep_limit.py", fraction, angle)
+        assert res.returncode == 0, res.stderr[-800:]
+        return json.loads(res.stdout.strip().splitlines()[-1])
+    below, above = grow(0.95), grow(1.1)
+    assert below["ke_max_J"] < 1e-6, below                     # at rest: micro-joules at most
+    assert above["ke_max_J"] > 1e3 * max(below["ke_max_J"], 1e-9), above

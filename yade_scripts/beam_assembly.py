@@ -65,6 +65,7 @@ class Beam:
     probe_where: dict = field(default_factory=dict)       # probe id -> (joint, role, azimuth deg; 90 = top)
     bead_mass: float = 0.0
     bead_inertia: tuple = (0.0, 0.0)                      # (axial, transverse)
+    inertia_scale: float = 1.0                            # numerics.bead_density_scale: the clumps carry it, weight does not
     centroid_x: float = 0.0                               # in the bead frame
     node_ids: list = field(default_factory=list)          # string nodes, base -> tip
     node_real_mass: list = field(default_factory=list)
@@ -91,6 +92,11 @@ class Beam:
             O.forces.setPermF(cid, down * self.bead_mass)
         for nid, real in zip(self.node_ids[:-1], self.node_real_mass[:-1]):
             O.forces.setPermF(nid, down * real)
+
+    def dynamic_mass(self) -> tuple:
+        """(mass, axial inertia, transverse inertia) the clumps carry: the bead's, mass-scaled."""
+        s = self.inertia_scale
+        return s * self.bead_mass, s * self.bead_inertia[0], s * self.bead_inertia[1]
 
     @property
     def tip_id(self) -> int:
@@ -197,6 +203,7 @@ def build_beam(cfg: dict) -> Beam:
         young=1.0, density=(mass / 2) / (4.0 / 3.0 * math.pi * CARRIER_RADIUS ** 3), label="carrier"))
     probe_mats: dict = {}
     beam.bead_mass, beam.bead_inertia, beam.centroid_x = mass, (i_ax, i_tr), geom.centroid_x
+    beam.inertia_scale = cfg["numerics"]["bead_density_scale"]
     L, n = geom.length, s["bead_count"]
     mu_bb = s["mu_bead_bead"]
     gap_of = seating_gaps(cfg, geom)
@@ -247,7 +254,7 @@ def build_beam(cfg: dict) -> Beam:
         cid, member_ids = O.bodies.appendClumped(bodies)
         beam.probe_ids += list(member_ids[first_probe:first_probe + n_probes])
         beam.probe_where.update(zip(member_ids[first_probe:first_probe + n_probes], where))
-        _set_clump_mass(cid, mass, i_ax, i_tr)
+        _set_clump_mass(cid, *beam.dynamic_mass())
         beam.bead_ids.append(cid)
         beam.bore_planes.append((geom.bore_offset, L + geom.bore_offset))
     O.bodies[beam.bead_ids[0]].dynamic = False        # the base bead is held by the rig
@@ -299,7 +306,7 @@ def _build_string(beam: Beam, mats: dict, s: dict) -> None:
     tip_node = beam.node_ids[-1]
     O.bodies[tip_node].state.mass = TINY_MASS
     O.bodies.addToClump([tip_node], beam.tip_id)
-    _set_clump_mass(beam.tip_id, beam.bead_mass, *beam.bead_inertia)
+    _set_clump_mass(beam.tip_id, *beam.dynamic_mass())
 
 
 def _build_indenter(beam: Beam, mats: dict) -> None:

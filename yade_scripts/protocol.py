@@ -32,9 +32,10 @@ from yade_env import O, wrapper
 from ccpj.cli import SimulationError
 from beam_assembly import GRAVITY, Beam
 from ccpj.contact_layout import GUIDE_INSET, plane_strain_modulus
-from ccpj.half_space import approach_per_joint, merge_probe_contacts
+from ccpj.half_space import InfluenceCache, approach_per_joint, merge_probe_contacts
 from ccpj.material_damping import newton_damping
 from string_elements import StringElements, needs_string_update
+from timestep import TimeStep
 
 from yade.minieigenHP import Vector3 as V3  # noqa: E402
 
@@ -42,6 +43,7 @@ from yade.minieigenHP import Vector3 as V3  # noqa: E402
 MAX_TIP_SAG = 0.5e-3                 # m, after pretension under self-weight
 MAX_TENSION_MISMATCH = 0.02          # tip vs base, at rest
 MAX_BEAD_SPEED = 2.0                 # m/s: anything faster is a blow-up here
+TIMESTEP_RECHECK_SAMPLES = 10       # samples between re-evaluations of the step (timestep.py): ~0.5 mm of travel
 ENERGY_DRIFT_FLOOR = 5e-3            # J: below this much loading work the books' relative residual is noise (a 1 mm cycle: ~1 mJ)
 
 
@@ -66,62 +68,6 @@ def make_engines(cfg: dict) -> None:
 
 def newton():
     return [e for e in O.engines if isinstance(e, wrapper.NewtonIntegrator)][0]
-
-
-def _rigid_spring_rows(points, normals, origin):
-    """Rows [n, (p - c) x n] mapping a rigid body's (v, w) to a spring's stretch rate."""
-    r = points - origin
-    return np.hstack([normals, np.cross(r, normals)])
-
-
-def critical_timestep(beam: Beam) -> dict:
-    """A safe explicit step from the stiffest mode each body can have.
-
-    Bead: the 6x6 stiffness of every spring of both its interfaces (normal kn,
-    two shear ks), taken as grounded, against its mass and inertia; the
-    coupled chain can at most double the eigenvalue (two bodies on one
-    spring), hence omega = sqrt(2 lambda_max).  String node: its two segments
-    and two guides, omega = sqrt(2 k / m).  dt_critical = 2 / omega."""
-    lay, geom = beam.layout, beam.geom
-    L = geom.length
-    pts, nrm, kn = [], [], []
-    for p in lay.probes:
-        # front interface: own male probes at p, next bead's rim probes at p + L;
-        # back interface: previous bead's male probes at p - L, own rim probes at p
-        shifts = (0.0, -L) if p.role != "female_rim_edge" else (L, 0.0)
-        phi = math.atan2(p.center[2], p.center[1])
-        a = geom.cone_angle
-        n = np.array([math.cos(a), math.sin(a) * math.cos(phi), math.sin(a) * math.sin(phi)])
-        for sh in shifts:
-            pts.append(p.center + np.array([sh, 0, 0]))
-            nrm.append(n)
-            kn.append(p.kn)
-    pts, nrm, kn = np.array(pts), np.array(nrm), np.array(kn)
-    c = np.array([beam.centroid_x, 0.0, 0.0])
-    t1 = np.cross(nrm, [1.0, 0.0, 0.0])
-    t1[np.linalg.norm(t1, axis=1) < 1e-9] = [0.0, 1.0, 0.0]
-    t1 /= np.linalg.norm(t1, axis=1)[:, None]
-    t2 = np.cross(nrm, t1)
-    K = np.zeros((6, 6))
-    for dirs, k in ((nrm, kn), (t1, kn * lay.ks_ratio), (t2, kn * lay.ks_ratio)):
-        rows = _rigid_spring_rows(pts, dirs, c)
-        K += (rows * k[:, None]).T @ rows
-    # indenter on the tip bead: a vertical spring on top, at the indenter's x
-    top = np.array([[beam.indenter_x - (len(beam.bead_ids) - 1) * L, 0.0, geom.outer_radius]])
-    K += lay.indenter_kn * (_rigid_spring_rows(top, np.array([[0.0, 0.0, 1.0]]), c).T @
-                            _rigid_spring_rows(top, np.array([[0.0, 0.0, 1.0]]), c))
-    i_ax, i_tr = beam.bead_inertia
-    minv = 1.0 / np.sqrt(np.array([beam.bead_mass] * 3 + [i_ax, i_tr, i_tr]))
-    lam = float(np.linalg.eigvalsh(minv[:, None] * K * minv[None, :]).max())
-    w_bead = math.sqrt(2 * lam)
-    w_node = 0.0
-    pairs = beam.segment_pairs()
-    for j, nid in enumerate(beam.node_ids[:-1]):        # the tip node is in the tip clump
-        # the node's two segments and the guides of its plane, grounded, doubled for the coupling
-        k = sum(O.interactions[a, b].phys.kn for a, b in pairs[j:j + 2]) + 2 * lay.guide_kn
-        w_node = max(w_node, math.sqrt(2 * k / O.bodies[nid].state.mass))
-    w = max(w_bead, w_node)
-    return {"dt_critical_s": 2.0 / w, "omega_bead": w_bead, "omega_node": w_node}
 
 
 # ---------------------------------------------------------------- state
@@ -165,6 +111,8 @@ class Monitor:
         self.pairs = self.beam.segment_pairs()
         self.string_elements = None          # set by BeamTest for a non-linear string law
         self.weightless = set()              # beads whose weight a fixture carries (axial.py: the tip bead)
+        self.influence = InfluenceCache()
+        self.joint_of = {pid: w[0] for pid, w in self.beam.probe_where.items()}
 
     def contacts(self) -> dict:
         """Elastic energies and every probe contact, in one pass over the interactions."""
@@ -205,9 +153,10 @@ class Monitor:
             return out
         m = merge_probe_contacts(rows[:, 0], rows[:, 1], rows[:, 2], rows[:, 3], rows[:, 4:7])
         ids, overlap, force, kn, pts = m["probe_id"], m["overlap"], m["force"], m["kn"], m["points"]
-        joint = np.array([self.beam.probe_where[i][0] for i in ids])
+        joint = np.array([self.joint_of[i] for i in ids])
         radius = np.array([self.radius[i] for i in ids])
-        w = approach_per_joint(joint, pts, kn, force, self.e_prime, self.beam.layout.layer_thickness)
+        w = approach_per_joint(joint, pts, kn, force, self.e_prime, self.beam.layout.layer_thickness,
+                               probe_id=ids, cache=self.influence)
         to_radius = overlap / radius
         floor = self.beam.cfg["numerics"]["overlap_ratio_floor_mm"] * 1e-3
         to_hs = np.where(overlap > floor, overlap / np.maximum(w, 1e-30), 0.0)
@@ -324,9 +273,8 @@ class BeamTest:
         if needs_string_update(cfg["string"]):
             self.string = StringElements(beam, planned_tension_N=cfg["test"]["pretension_N"])
             self.mon.string_elements = self.string
-        ts = critical_timestep(beam)
-        O.dt = cfg["numerics"]["timestep_safety"] * ts["dt_critical_s"]
-        self.checks["timestep"] = {**ts, "dt_s": O.dt}
+        self.timestep = TimeStep(beam, cfg["numerics"])          # sets O.dt
+        self.checks["timestep"] = self.timestep.record
         self.z_rest = self.mon.tip_z()
         self.anchor_x0 = O.bodies[beam.anchor_id].state.pos[0]
         # the load cell: which body, along which world axis, moving which way (set by drive())
@@ -411,6 +359,7 @@ class BeamTest:
             if O.time - t0 > max_time:
                 break
         newton().damping = newton_damping(self.cfg["bead"]["loss_factor"])
+        self.timestep.update(allow_raise=True)      # the jammed beam's own contacts set the step from here
         c = self.mon.contacts()
         sag = self.z_rest - self.mon.tip_z()
         tb, tt = self.mon.tension_base(), self.mon.tension_tip()
@@ -456,6 +405,8 @@ class BeamTest:
             s.indenter_work_J = p.indenter_work_J + 0.5 * (s.force_N + p.force_N) * (s.displacement_mm - p.displacement_mm) * 1e-3
         self.samples.append(s)
         self._check_drift(s)
+        if len(self.samples) % TIMESTEP_RECHECK_SAMPLES == 0:
+            self.timestep.update()
         return s
 
     def start_cycle(self) -> dict:
@@ -478,7 +429,6 @@ class BeamTest:
         x0 = body.state.pos[self.axis]
         self._sample("loading", 0.0, base, 0.0)
         ramp = min(0.5e-3, 0.1 * d_max)
-        steps_per_sample = max(1, int(round(sample_every / speed / O.dt)))
         wall0, last_report = time.time(), 0.0
         vtk_next = 0.0
         strokes = (("loading", 1.0), ("unloading", -1.0)) if cfg["test"]["unload"] else (("loading", 1.0),)
@@ -491,7 +441,7 @@ class BeamTest:
                 done = d if sign > 0 else d_max - d
                 edge = min(done, togo)
                 v = speed * max(0.05, math.sin(0.5 * math.pi * edge / ramp)) if edge < ramp else speed
-                n = steps_per_sample
+                n = max(1, int(round(sample_every / speed / O.dt)))      # O.dt may have been lowered
                 if v * n * O.dt > togo:
                     n = max(1, int(math.ceil(togo / (v * O.dt))))
                     v = togo / (n * O.dt)

@@ -1,0 +1,229 @@
+"""The explicit time step of the beam, from its stiffest mode (issue 10, item 5).
+
+YADE's leap-frog is stable while omega_max * dt < 2, omega_max the highest
+natural frequency of the linearised system (the bodies' masses against the
+springs of the contacts present).  Two rules (numerics.timestep_rule):
+
+``grounded_bound`` (until issue 10): every probe of the layout taken as loaded,
+    each bead's 6x6 stiffness of its two interfaces grounded, and the chain
+    coupling allowed for by doubling the eigenvalue; the string nodes the same
+    way.  An upper bound of omega_max, computed before any contact exists:
+    1.17 times the true value on the fast 40 deg beam at rest.
+``contacts`` (default): omega_max of the assembled system of the contacts
+    actually present (every real interaction's normal and two shear springs,
+    the beads' 6 dofs with their world-frame inertia, the string nodes' 3; the
+    base bead, the anchor, the indenter and blocked dofs held).  Adding a
+    spring can only raise eigenvalues, so the step is re-evaluated at every
+    sample and only ever lowered: a contact that closes later (the unloading
+    branch re-closing a 90 deg hinge) cannot meet a step made for fewer.
+    Until the first contacts exist (assembly, the string pull) the bound is used.
+
+dt = numerics.timestep_safety * 2 / omega_max (0.8: YADE's own
+GlobalStiffnessTimeStepper default), guarded by numerics.max_energy_drift.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from yade_env import O
+
+from beam_assembly import Beam
+
+TIMESTEP_RULES = ("contacts", "grounded_bound")
+
+
+def _rigid_spring_rows(points, normals, origin):
+    """Rows [n, (p - c) x n] mapping a rigid body's (v, w) to a spring's stretch rate."""
+    r = points - origin
+    return np.hstack([normals, np.cross(r, normals)])
+
+
+def grounded_bound(beam: Beam) -> dict:
+    """omega_max bounded from the layout (rule ``grounded_bound``, see the module text)."""
+    lay, geom = beam.layout, beam.geom
+    L = geom.length
+    pts, nrm, kn = [], [], []
+    a = geom.cone_angle
+    for p in lay.probes:
+        # front interface: own male probes at p, next bead's rim probes at p + L;
+        # back interface: previous bead's male probes at p - L, own rim probes at p
+        shifts = (0.0, -L) if p.role != "female_rim_edge" else (L, 0.0)
+        phi = math.atan2(p.center[2], p.center[1])
+        n = np.array([math.cos(a), math.sin(a) * math.cos(phi), math.sin(a) * math.sin(phi)])
+        for sh in shifts:
+            pts.append(p.center + np.array([sh, 0, 0]))
+            nrm.append(n)
+            kn.append(p.kn)
+    pts, nrm, kn = np.array(pts), np.array(nrm), np.array(kn)
+    c = np.array([beam.centroid_x, 0.0, 0.0])
+    t1 = np.cross(nrm, [1.0, 0.0, 0.0])
+    t1[np.linalg.norm(t1, axis=1) < 1e-9] = [0.0, 1.0, 0.0]
+    t1 /= np.linalg.norm(t1, axis=1)[:, None]
+    t2 = np.cross(nrm, t1)
+    K = np.zeros((6, 6))
+    for dirs, k in ((nrm, kn), (t1, kn * lay.ks_ratio), (t2, kn * lay.ks_ratio)):
+        rows = _rigid_spring_rows(pts, dirs, c)
+        K += (rows * k[:, None]).T @ rows
+    # indenter on the tip bead: a vertical spring on top, at the indenter's x
+    top = np.array([[beam.indenter_x - (len(beam.bead_ids) - 1) * L, 0.0, geom.outer_radius]])
+    rows = _rigid_spring_rows(top, np.array([[0.0, 0.0, 1.0]]), c)
+    K += lay.indenter_kn * (rows.T @ rows)
+    s = beam.inertia_scale
+    i_ax, i_tr = beam.bead_inertia
+    minv = 1.0 / np.sqrt(s * np.array([beam.bead_mass] * 3 + [i_ax, i_tr, i_tr]))
+    lam = float(np.linalg.eigvalsh(minv[:, None] * K * minv[None, :]).max())
+    w_bead = math.sqrt(2 * lam)
+    w_node = 0.0
+    pairs = beam.segment_pairs()
+    for j, nid in enumerate(beam.node_ids[:-1]):        # the tip node is in the tip clump
+        # the node's two segments and the guides of its plane, grounded, doubled for the coupling
+        k = sum(O.interactions[a, b].phys.kn for a, b in pairs[j:j + 2]) + 2 * lay.guide_kn
+        w_node = max(w_node, math.sqrt(2 * k / O.bodies[nid].state.mass))
+    return {"omega_max": max(w_bead, w_node), "omega_bead": w_bead, "omega_node": w_node}
+
+
+def _free_dofs(state, rotational: bool) -> list[int]:
+    """Which of (x y z [X Y Z]) a body is free in (YADE's blockedDOFs letters)."""
+    blocked = state.blockedDOFs
+    letters = "xyzXYZ" if rotational else "xyz"
+    return [j for j, ch in enumerate(letters) if ch not in blocked]
+
+
+class DofMap:
+    """Columns of the free dofs: each free bead's (v, w), each free string node's v."""
+
+    def __init__(self, beam: Beam):
+        self.col: dict[int, tuple[int, list[int], bool]] = {}      # body id -> (first column, free dofs, rigid)
+        n, masses = 0, []
+        for cid in beam.bead_ids:
+            b = O.bodies[cid]
+            if not b.dynamic:
+                continue
+            free = _free_dofs(b.state, True)
+            if free:
+                self.col[cid] = (n, free, True)
+                R = np.array([[b.state.ori.toRotationMatrix()[i][j] for j in range(3)] for i in range(3)])
+                m6 = np.zeros((6, 6))
+                m6[:3, :3] = np.eye(3) * b.state.mass
+                m6[3:, 3:] = R @ np.diag([b.state.inertia[j] for j in range(3)]) @ R.T
+                masses.append(m6[np.ix_(free, free)])
+                n += len(free)
+        for nid in beam.node_ids:
+            b = O.bodies[nid]
+            if b.isClumpMember or not b.dynamic:       # the tip node is part of the tip bead
+                continue
+            free = _free_dofs(b.state, False)
+            if free:
+                self.col[nid] = (n, free, False)
+                masses.append(np.eye(len(free)) * b.state.mass)
+                n += len(free)
+        self.n = n
+        self.mass = np.zeros((n, n))
+        k = 0
+        for m in masses:
+            self.mass[k:k + len(m), k:k + len(m)] = m
+            k += len(m)
+
+
+def _tangents(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit tangents of each row of n (m x 3)."""
+    a = np.cross(n, [1.0, 0.0, 0.0])
+    flat = np.linalg.norm(a, axis=1) < 1e-6
+    a[flat] = np.cross(n[flat], [0.0, 1.0, 0.0])
+    a /= np.linalg.norm(a, axis=1)[:, None]
+    return a, np.cross(n, a)
+
+
+def contacts_omega(beam: Beam) -> float:
+    """omega_max of the assembled system of the contacts present (rule ``contacts``), rad/s."""
+    dofs = DofMap(beam)
+    if dofs.n == 0:
+        return 0.0
+    owner = {}
+
+    def own(bid: int) -> int:
+        if bid not in owner:
+            b = O.bodies[bid]
+            owner[bid] = b.clumpId if b.isClumpMember else bid
+        return owner[bid]
+
+    # one pass over the interactions: up to three (body, weight) parts per contact
+    bodies, weights, cps, nrm, kn, ks = [], [], [], [], [], []
+    for i in O.interactions:
+        if not i.isReal:
+            continue
+        g, ph = i.geom, i.phys
+        if type(g).__name__ == "ScGridCoGeom":
+            # a bore guide on a string segment: the segment's point moves with its two nodes
+            guide, seg = (i.id1, i.id2) if type(O.bodies[i.id2].shape).__name__ == "GridConnection" else (i.id2, i.id1)
+            conn = O.bodies[seg].shape
+            t = float(g.relPos)
+            sign = 1.0 if guide == i.id1 else -1.0
+            parts = ((own(guide), -sign), (conn.node1.id, sign * (1.0 - t)), (conn.node2.id, sign * t))
+        else:
+            parts = ((own(i.id1), -1.0), (own(i.id2), 1.0), (-1, 0.0))
+        bodies.append([b for b, _ in parts])
+        weights.append([w for _, w in parts])
+        cps.append(tuple(g.contactPoint))
+        nrm.append(tuple(g.normal))
+        kn.append(ph.kn)
+        ks.append(getattr(ph, "ks", 0.0))
+    if not kn:
+        return 0.0
+    bodies, weights = np.array(bodies), np.array(weights)
+    cps, nrm = np.array(cps), np.array(nrm)
+    nrm /= np.linalg.norm(nrm, axis=1)[:, None]
+    t1, t2 = _tangents(nrm)
+    m = len(kn)
+    J = np.zeros((3 * m, dofs.n))
+    stiff = np.concatenate([kn, ks, ks])
+    dirs = np.vstack([nrm, t1, t2])                       # row r: contact r % m, direction r // m
+    cp3 = np.vstack([cps, cps, cps])
+    for part in range(3):
+        for bid in np.unique(bodies[:, part]):
+            if bid not in dofs.col:
+                continue
+            c0, free, rigid = dofs.col[int(bid)]
+            sel = np.flatnonzero(np.tile(bodies[:, part] == bid, 3))
+            w = np.tile(weights[:, part], 3)[sel][:, None]
+            d = dirs[sel]
+            full = np.hstack([d, np.cross(cp3[sel] - np.array(O.bodies[int(bid)].state.pos), d)]) if rigid else d
+            J[np.ix_(sel, range(c0, c0 + len(free)))] += w * full[:, free]
+    keep = stiff > 0
+    K = J[keep].T @ (stiff[keep, None] * J[keep])
+    Linv = np.linalg.inv(np.linalg.cholesky(dofs.mass))
+    lam = float(np.linalg.eigvalsh(Linv @ K @ Linv.T).max())
+    return math.sqrt(max(lam, 0.0))
+
+
+class TimeStep:
+    """Sets O.dt by the configured rule and lowers it as stiffer contacts appear."""
+
+    def __init__(self, beam: Beam, numerics: dict):
+        self.beam, self.rule, self.safety = beam, numerics["timestep_rule"], numerics["timestep_safety"]
+        b = grounded_bound(beam)
+        self.record = {"rule": self.rule, "safety": self.safety, "omega_bound": b["omega_max"],
+                       "omega_bead": b["omega_bead"], "omega_node": b["omega_node"],
+                       "dt_bound_s": self.safety * 2.0 / b["omega_max"], "evaluations": 0, "lowered": 0}
+        self.record["dt_critical_s"] = 2.0 / b["omega_max"]
+        O.dt = self.record["dt_bound_s"]
+        self.record["dt_s"] = O.dt
+
+    def update(self, allow_raise: bool = False) -> None:
+        """Rule ``contacts``: re-evaluate from the contacts present.  allow_raise once, at rest after
+        the pretension (the bound's step becomes the contacts' own); afterwards only lower."""
+        if self.rule != "contacts":
+            return
+        w = contacts_omega(self.beam)
+        self.record["evaluations"] += 1
+        if w <= 0:
+            return
+        dt = self.safety * 2.0 / w
+        if allow_raise or dt < O.dt:
+            if dt < O.dt:
+                self.record["lowered"] += 1
+            O.dt = dt
+            self.record.update({"dt_s": O.dt, "omega_contacts": w, "dt_critical_s": 2.0 / w})
+        self.record["dt_min_s"] = min(self.record.get("dt_min_s", O.dt), O.dt)
