@@ -1,8 +1,10 @@
-"""Issue 10, item 5: wall time of the bending cycle with the settings before issue 10
-(time step 0.3 of the critical step, string pulled at 200 mm/s) against today's
-defaults (0.8, 1000 mm/s), on the same cases in the same run, and the ratio.  Both use
-today's model (the damping, probes and string of issue 10), so the ratio is the
-numerics' alone; targets: default cycle <= 5 min and >= 4x faster, fast <= 40 s.
+"""Issue 10, item 5: wall time of the bending cycle with the numerics before issue 10
+(time step 0.3 of the grounded bound, beads at their true mass, string pulled at
+200 mm/s) against today's defaults (0.6 of the contacts' own critical step, beads
+mass-scaled x2, 1000 mm/s; yade_scripts/timestep.py), on the same cases in the same
+run, and the ratio.  Both use today's model and code (probes, skirts, string,
+samples), so the ratio is the numerics' alone; targets: default cycle <= 5 min and
+>= 4x faster, fast <= 40 s.
 
     /usr/bin/python3.11 benchmarks/speed.py [--resolution default] [--angles 40 90] [--runs runs/speed]
 """
@@ -13,7 +15,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from cases import ROOT, rel, run_cases  # noqa: E402
 
-BASELINE = ["numerics.timestep_safety=0.3", "numerics.pretension_speed_mm_s=200"]
+BASELINE = ["numerics.timestep_rule=grounded_bound", "numerics.timestep_safety=0.3",
+            "numerics.bead_density_scale=1", "numerics.pretension_speed_mm_s=200"]
 TARGET_S = {"fast": 40.0, "default": 300.0, "fine": float("inf")}
 
 

@@ -8,7 +8,7 @@ import pytest
 
 from ccpj import config as C
 from ccpj.config import ConfigError
-from ccpj.half_space import elastic_approach, influence_matrix, per_probe
+from ccpj.half_space import InfluenceCache, approach_per_joint, elastic_approach, influence_matrix, per_probe
 
 E_PRIME = 1e9
 
@@ -69,3 +69,27 @@ def test_command_calls_a_deep_overlap_under_a_small_force_numerical(tmp_path, cl
     assert "numerical" in res.stdout and (tmp_path / "half_space_check.csv").is_file()
     res = cli("postprocess/half_space.py", tmp_path / "nowhere")
     assert res.returncode == 2 and "contacts_at_failure.csv" in res.stderr
+
+
+def test_a_cached_influence_matrix_gives_the_same_approach_and_is_rebuilt_when_the_probes_change():
+    rng = np.random.default_rng(3)
+    pts = rng.uniform(0, 5e-3, (12, 3))
+    kn, force = np.full(12, 2e6), rng.uniform(0.1, 2.0, 12)
+    joint, ids = np.repeat([0, 1], 6), np.arange(12)
+    cache = InfluenceCache(refresh=3)
+    plain = approach_per_joint(joint, pts, kn, force, 2.9e9, 1e-3)
+    cached = approach_per_joint(joint, pts, kn, force, 2.9e9, 1e-3, probe_id=ids, cache=cache)
+    assert np.allclose(cached, plain, rtol=1e-12)
+    # the same probes touching again: the joint's matrix is reused (points moved a little)
+    first = cache.entries[0][2]
+    approach_per_joint(joint, pts * 1.001, kn, force, 2.9e9, 1e-3, probe_id=ids, cache=cache)
+    assert cache.entries[0][2] is first
+    # a probe lifts off joint 0: its matrix is rebuilt for the five that touch
+    keep = ids != 2
+    w = approach_per_joint(joint[keep], pts[keep], kn[keep], force[keep], 2.9e9, 1e-3, probe_id=ids[keep], cache=cache)
+    assert cache.entries[0][2].shape == (5, 5)
+    assert np.allclose(w, approach_per_joint(joint[keep], pts[keep], kn[keep], force[keep], 2.9e9, 1e-3))
+    # after `refresh` uses the matrix is rebuilt even for the same probes
+    for _ in range(3):
+        approach_per_joint(joint[keep], pts[keep], kn[keep], force[keep], 2.9e9, 1e-3, probe_id=ids[keep], cache=cache)
+    assert cache.entries[0][1] == 1

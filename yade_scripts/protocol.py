@@ -250,8 +250,9 @@ class Monitor:
     def tension_tip(self) -> float:
         return self.beam.tension(self.pairs[-1])
 
-    def tip_z(self) -> float:
-        return O.bodies[self.beam.tip_id].state.pos[2]
+    def tip_height(self, axis: int) -> float:
+        """The tip bead's position along the (upward) world axis ``axis``."""
+        return O.bodies[self.beam.tip_id].state.pos[axis]
 
 
 # ------------------------------------------------------------ protocol
@@ -261,6 +262,7 @@ class BeamTest:
     A test names the body it drives and how (``drive``), and its strokes (``cycle``)."""
 
     gravity_axis = 2                 # -z: the cantilever of the bending rig
+    drift_floor = ENERGY_DRIFT_FLOOR  # J: the smallest loading work the drift guard measures against
 
     def __init__(self, cfg: dict, beam: Beam, progress=None, vtk=None):
         self.cfg, self.beam = cfg, beam
@@ -275,7 +277,7 @@ class BeamTest:
             self.mon.string_elements = self.string
         self.timestep = TimeStep(beam, cfg["numerics"])          # sets O.dt
         self.checks["timestep"] = self.timestep.record
-        self.z_rest = self.mon.tip_z()
+        self.tip_rest = self.mon.tip_height(self.gravity_axis)    # retaken once the string is pulled
         self.anchor_x0 = O.bodies[beam.anchor_id].state.pos[0]
         # the load cell: which body, along which world axis, moving which way (set by drive())
         self.driven, self.axis, self.direction = beam.indenter_id, 2, -1.0
@@ -314,7 +316,7 @@ class BeamTest:
 
     def tip_displacement(self) -> float:
         """The tip's travel the test reports, m (bending: its deflection, down)."""
-        return self.z_rest - self.mon.tip_z()
+        return self.tip_rest - self.mon.tip_height(self.gravity_axis)
 
     # ------------------------------------------------------ pretension
     def pretension(self) -> None:
@@ -342,6 +344,8 @@ class BeamTest:
                 if O.time - t0 > 5 * target / k_string / v_max + 0.5:
                     raise SimulationError(f"pretension: reached {T:.2f} N of {target:.2f} N in {O.time - t0:.2f} s")
         anchor.state.vel = V3(0, 0, 0)
+        # the sag under self-weight is measured from the jammed beam (the pull seats and shortens it)
+        self.tip_rest = self.mon.tip_height(self.gravity_axis)
         self.beam.set_gravity(GRAVITY if self.cfg["test"]["gravity"] else 0.0, self.gravity_axis)
         self.checks["pretension"] = {"anchor_pull_mm": (self.anchor_x0 - anchor.state.pos[0]) * 1e3,
                                      "tension_N": self.mon.tension_base(), "time_s": O.time - t0}
@@ -361,7 +365,7 @@ class BeamTest:
         newton().damping = newton_damping(self.cfg["bead"]["loss_factor"])
         self.timestep.update(allow_raise=True)      # the jammed beam's own contacts set the step from here
         c = self.mon.contacts()
-        sag = self.z_rest - self.mon.tip_z()
+        sag = self.tip_rest - self.mon.tip_height(self.gravity_axis)      # along gravity: bending z, axial x
         tb, tt = self.mon.tension_base(), self.mon.tension_tip()
         mismatch = abs(tt - tb) / max(tb, 1e-9) if tb > 0 else 0.0
         self.checks["at_rest"] = {
@@ -374,7 +378,7 @@ class BeamTest:
         acc = self.mon.check_overlap(c, "after pretension")
         self.checks["at_rest"].update({k: acc[k] for k in ("max_overlap_to_half_space", "max_overlap_to_probe_radius")})
         if sag > MAX_TIP_SAG:
-            raise SimulationError(f"after pretension the tip sags {sag * 1e3:.3f} mm under self-weight "
+            raise SimulationError(f"after pretension the tip sinks {sag * 1e3:.3f} mm under self-weight "
                                   f"(> {MAX_TIP_SAG * 1e3} mm): the beam does not hold its shape")
         if self.cfg["test"]["pretension_N"] > 0 and mismatch > MAX_TENSION_MISMATCH:
             raise SimulationError(f"at rest the tip tension {tt:.2f} N differs from the base {tb:.2f} N by "
@@ -483,8 +487,6 @@ class BeamTest:
             raise SimulationError(f"{s.phase} at {s.displacement_mm:.2f} mm: the energy books drift by {residual * 1e3:.3f} mJ, "
                                   f"{abs(residual) / scale * 100:.1f} % of the loading work (> {limit * 100:g} %, "
                                   f"numerics.max_energy_drift): lower numerics.timestep_safety")
-
-    drift_floor = ENERGY_DRIFT_FLOOR
 
     def energy_books(self) -> dict:
         s = self.samples
