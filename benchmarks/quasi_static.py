@@ -18,7 +18,10 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from cases import ROOT, rel, run_cases  # noqa: E402
 
+from ccpj.config import PARAMS  # noqa: E402
+
 LIMIT_REL, LIMIT_ETA = 0.03, 0.02
+HALF_STEP_SAFETY = 0.5 * PARAMS["numerics.timestep_safety"].default     # half of today's step
 LIMITS = {"chatter": 0.03, "kinetic": 0.01, "books": 0.03}
 FIGS = [("apparent_bending_modulus_MPa", "E_app"), ("loss_factor", "eta"), ("W_D_J", "W_D"),
         ("force_at_max_displacement_N", "F(20)"), ("residual_displacement_mm", "resid")]
@@ -30,14 +33,16 @@ def main() -> int:
     ap.add_argument("--runs", type=Path, default=ROOT / "runs" / "quasi_static")
     ap.add_argument("--angles", nargs="+", default=["40", "90"])
     ap.add_argument("--with-120", action="store_true", help="also the 120 N cycles")
+    ap.add_argument("--no-unscaled", action="store_true", help="skip the runs at the beads' true mass")
     args = ap.parse_args()
     cases = {}
     for a in args.angles:
         base = [f"bead.cone_angle_deg={a}", f"numerics.resolution={args.resolution}"]
         cases[f"a{a}_50N"] = base
         cases[f"a{a}_50N_speed_half"] = base + ["test.indenter_speed_mm_s=25"]
-        cases[f"a{a}_50N_dt_half"] = base + ["numerics.timestep_safety=0.4"]
-        cases[f"a{a}_50N_unscaled"] = base + ["numerics.bead_density_scale=1"]   # the beads' true inertia
+        cases[f"a{a}_50N_dt_half"] = base + [f"numerics.timestep_safety={HALF_STEP_SAFETY:g}"]
+        if not args.no_unscaled:
+            cases[f"a{a}_50N_unscaled"] = base + ["numerics.bead_density_scale=1"]   # the beads' true inertia
         if args.with_120:
             cases[f"a{a}_120N"] = base + ["test.pretension_N=120"]
     res = run_cases(cases, args.runs)
@@ -62,7 +67,9 @@ def main() -> int:
     for a in args.angles:
         base = res[f"a{a}_50N"]
         for v in ("speed_half", "dt_half", "unscaled"):
-            r = res[f"a{a}_50N_{v}"]
+            r = res.get(f"a{a}_50N_{v}")
+            if r is None:
+                continue
             if base["status"] != "ok" or r["status"] != "ok":
                 continue
             parts = []
