@@ -34,16 +34,18 @@ def main() -> int:
     ap.add_argument("--angles", nargs="+", default=["40", "90"])
     ap.add_argument("--with-120", action="store_true", help="also the 120 N cycles")
     ap.add_argument("--no-unscaled", action="store_true", help="skip the runs at the beads' true mass")
+    ap.add_argument("--only-120", action="store_true", help="only the 120 N cycles")
     args = ap.parse_args()
     cases = {}
     for a in args.angles:
         base = [f"bead.cone_angle_deg={a}", f"numerics.resolution={args.resolution}"]
-        cases[f"a{a}_50N"] = base
-        cases[f"a{a}_50N_speed_half"] = base + ["test.indenter_speed_mm_s=25"]
-        cases[f"a{a}_50N_dt_half"] = base + [f"numerics.timestep_safety={HALF_STEP_SAFETY:g}"]
-        if not args.no_unscaled:
+        if not args.only_120:
+            cases[f"a{a}_50N"] = base
+            cases[f"a{a}_50N_speed_half"] = base + ["test.indenter_speed_mm_s=25"]
+            cases[f"a{a}_50N_dt_half"] = base + [f"numerics.timestep_safety={HALF_STEP_SAFETY:g}"]
+        if not (args.no_unscaled or args.only_120):
             cases[f"a{a}_50N_unscaled"] = base + ["numerics.bead_density_scale=1"]   # the beads' true inertia
-        if args.with_120:
+        if args.with_120 or args.only_120:
             cases[f"a{a}_120N"] = base + ["test.pretension_N=120"]
     res = run_cases(cases, args.runs)
     ok = True
@@ -64,7 +66,7 @@ def main() -> int:
               f"{per_run['kinetic'] * 100:7.2f}{b['residual_fraction_of_loading_work'] * 100:8.2f}"
               f"{b['damping_fraction_of_loop']:10.3f}{r['record']['wall_time_s']:8.0f}"
               + (f"   OUT: {', '.join(bad)}" if bad else ""))
-    for a in args.angles:
+    for a in [] if args.only_120 else args.angles:
         base = res[f"a{a}_50N"]
         for v in ("speed_half", "dt_half", "unscaled"):
             r = res.get(f"a{a}_50N_{v}")
