@@ -137,10 +137,11 @@ SCHEMA: tuple[Param, ...] = (
           "how the critical step is found: the assembled stiffness of the contacts present, re-evaluated as they "
           "change (contacts), or a bound from every probe loaded, grounded and doubled (grounded_bound)",
           choices=("contacts", "grounded_bound")),
-    Param("numerics.timestep_safety", float, 0.6, "-",
-          "issue 10 (benchmarks/quasi_static.py, README): of the contacts rule's 2 / omega_max, 1.1 blows up and 0.95 "
-          "holds (tests/test_beam_yade.py); 0.8 lets the fast 90 deg hinge ring (loop 1.44 mJ, 52 % of it resin "
-          "damping) where 0.6, 0.4 and 0.2 agree (0.832, 0.828, 0.830 mJ)",
+    Param("numerics.timestep_safety", float, 0.5, "-",
+          "issue 10 (README design note): of the contacts rule's 2 / omega_max, 1.1 blows up and 0.95 holds "
+          "(tests/test_beam_yade.py); at 0.8 the fast 90 deg hinge rings (loop 1.44 mJ, 52 % of it resin damping; "
+          "0.6 to 0.2: 0.83 mJ), at 0.6 two of three fast 40 deg cycles and the fine one rang in their unloading "
+          "(resin damping 3.8-5.9 % of the loop against 0.6 %); 0.5 (omega_max dt = 1) did not",
           "fraction of the critical time step used", bounds=(0.0, 1.0, False, True)),
     Param("numerics.pretension_speed_mm_s", float, 1000.0, "mm/s",
           "issue 10 (200 until then; the string's waves run at ~190 m/s, the pull slows over its last 20 %)",
