@@ -61,15 +61,7 @@ def law_of(overrides: list[str]):
 
 def monotone_pull_mm(law, tension_N: float, length_mm: float) -> float:
     """End displacement of a string of length_mm pulled monotonically to tension_N."""
-    if tension_N <= 0:
-        return 0.0
-    if not isinstance(law, S.HystereticLaw):
-        return law.strain_at_tension(tension_N) * length_mm
-    # the sliders ride at their slip limits on a monotone pull: T = A (P(e) + phi E_t(e) mean(eps_j))
-    from scipy.optimize import brentq
-    add = law.phi * float(np.mean(law.slip_strain))
-    return brentq(lambda e: float(law.area * (law.elastic.nominal_stress(e) + add * law.elastic.tangent_modulus(e)))
-                  - tension_N, -0.2, 1.0) * length_mm
+    return law.strain_at_tension(tension_N) * length_mm if tension_N > 0 else 0.0
 
 
 def pretension_map(runs: Path, resolution: str, beam: bool) -> pd.DataFrame:

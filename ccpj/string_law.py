@@ -197,6 +197,15 @@ class HystereticLaw:
         """The stiffest the law can be: elastic plus every slider stuck."""
         return (1 + self.phi) * self.elastic.tangent_modulus(strain)
 
+    def strain_at_tension(self, tension_N: float) -> float:
+        """Strain of a monotone pull from rest to tension_N.  Past the largest slip strain every
+        slider rides at its limit, k eps_j with k = phi E_t / n, so T = A (P(e) + phi E_t(e) mean(eps_j))
+        (a pretension's strain, ~1e-2, is far past the slip strains, ~1e-3)."""
+        from scipy.optimize import brentq
+        add = self.phi * float(np.mean(self.slip_strain))
+        return brentq(lambda e: float(self.area * (self.elastic.nominal_stress(e) + add * self.elastic.tangent_modulus(e)))
+                      - tension_N, -0.2, 1.0)
+
 
 def loop_loss_factor(displacement, force) -> float:
     """eta = W_D / (pi F_a x_a) of one closed loop (module note), W_D its enclosed area."""
