@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The main job: bead meshes, the default study (bending at 40 and 90 deg, 50 N),
-# the tensile and compressive tests and the string laws (issue 11), the sweeps,
+# the tensile and compressive tests and the string laws (issue 11), Table S2 (issue 10), the sweeps,
 # the discrepancy study, metrics, figures and reports/index.html + reports/summary.csv.
 #   ./run_all.sh            default resolution
 #   ./run_all.sh --quick    fast resolution (minutes)
@@ -40,6 +40,8 @@ study_rc=$?
 res="default"; [[ -n "$quick" ]] && res="fast"
 echo "== tensile and compressive tests ($runs/axial, $res resolution)"
 $PY benchmarks/axial_physics.py --resolution "$res" --runs "$runs/axial" $force || study_rc=1
+echo "== Table S2: 40 deg, 50 N, bead-bead friction 0.10/0.15/0.20 ($runs/table_s2, $res resolution)"
+$PY benchmarks/table_s2.py --resolution "$res" --runs "$runs/table_s2" || study_rc=1
 echo "== string laws: Fig. S22, the hysteretic string, the laws in the beam ($runs/string_laws)"
 $PY benchmarks/string_laws.py --resolution "$res" --runs "$runs/string_laws" || study_rc=1
 
