@@ -1,8 +1,9 @@
 """Issue 10, item 3: is the bending cycle quasi-static and smooth?  For 40 and 90 deg at
 50 N: the cycle as configured, with the indenter speed halved, with the time step
-halved, and with the beads' true mass (numerics.bead_density_scale = 1); then the changes of E_app, loss factor, loop area, F(20 mm) and residual travel
-(limits 3 %, 0.02 on the loss factor), and per run the chatter (RMS of the loading force
-about its 1 mm running mean between 2 and 19 mm, limit 3 %), the peak kinetic energy
+halved, and with the beads' true mass (numerics.bead_density_scale = 1); then the
+changes of E_app, loss factor, loop area, F(20 mm) and residual travel (limits 3 %,
+0.02 on the loss factor), and per run the chatter (RMS of the loading force about its
+1 mm running mean between 2 and 19 mm, limit 3 %), the peak kinetic energy
 (limit 1 % of the loading work), the energy books (limit 3 %) and the resin damping's
 share of the loop.  With --with-120 also the 120 N cycles (run through, same per-run
 limits).

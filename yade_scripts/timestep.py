@@ -13,13 +13,13 @@ springs of the contacts present).  Two rules (numerics.timestep_rule):
     actually present (every real interaction's normal and two shear springs,
     the beads' 6 dofs with their world-frame inertia, the string nodes' 3; the
     base bead, the anchor, the indenter and blocked dofs held).  Adding a
-    spring can only raise eigenvalues, so the step is re-evaluated at every
-    sample and only ever lowered: a contact that closes later (the unloading
+    spring can only raise eigenvalues, so the step is re-evaluated every few
+    samples (protocol.TIMESTEP_RECHECK_SAMPLES) and only ever lowered: a contact that closes later (the unloading
     branch re-closing a 90 deg hinge) cannot meet a step made for fewer.
     Until the first contacts exist (assembly, the string pull) the bound is used.
 
-dt = numerics.timestep_safety * 2 / omega_max (0.8: YADE's own
-GlobalStiffnessTimeStepper default), guarded by numerics.max_energy_drift.
+dt = numerics.timestep_safety * 2 / omega_max (0.5, omega_max dt = 1: why in
+the README design note), guarded by numerics.max_energy_drift.
 """
 from __future__ import annotations
 
@@ -31,13 +31,19 @@ from yade_env import O
 
 from beam_assembly import Beam
 
-TIMESTEP_RULES = ("contacts", "grounded_bound")
-
-
 def _rigid_spring_rows(points, normals, origin):
     """Rows [n, (p - c) x n] mapping a rigid body's (v, w) to a spring's stretch rate."""
     r = points - origin
     return np.hstack([normals, np.cross(r, normals)])
+
+
+def _tangents(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit tangents of each row of n (m x 3)."""
+    a = np.cross(n, [1.0, 0.0, 0.0])
+    flat = np.linalg.norm(a, axis=1) < 1e-6
+    a[flat] = np.cross(n[flat], [0.0, 1.0, 0.0])
+    a /= np.linalg.norm(a, axis=1)[:, None]
+    return a, np.cross(n, a)
 
 
 def grounded_bound(beam: Beam) -> dict:
@@ -58,10 +64,7 @@ def grounded_bound(beam: Beam) -> dict:
             kn.append(p.kn)
     pts, nrm, kn = np.array(pts), np.array(nrm), np.array(kn)
     c = np.array([beam.centroid_x, 0.0, 0.0])
-    t1 = np.cross(nrm, [1.0, 0.0, 0.0])
-    t1[np.linalg.norm(t1, axis=1) < 1e-9] = [0.0, 1.0, 0.0]
-    t1 /= np.linalg.norm(t1, axis=1)[:, None]
-    t2 = np.cross(nrm, t1)
+    t1, t2 = _tangents(nrm)
     K = np.zeros((6, 6))
     for dirs, k in ((nrm, kn), (t1, kn * lay.ks_ratio), (t2, kn * lay.ks_ratio)):
         rows = _rigid_spring_rows(pts, dirs, c)
@@ -125,15 +128,6 @@ class DofMap:
         for m in masses:
             self.mass[k:k + len(m), k:k + len(m)] = m
             k += len(m)
-
-
-def _tangents(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Two unit tangents of each row of n (m x 3)."""
-    a = np.cross(n, [1.0, 0.0, 0.0])
-    flat = np.linalg.norm(a, axis=1) < 1e-6
-    a[flat] = np.cross(n[flat], [0.0, 1.0, 0.0])
-    a /= np.linalg.norm(a, axis=1)[:, None]
-    return a, np.cross(n, a)
 
 
 def contacts_omega(beam: Beam) -> float:
@@ -226,4 +220,3 @@ class TimeStep:
                 self.record["lowered"] += 1
             O.dt = dt
             self.record.update({"dt_s": O.dt, "omega_contacts": w, "dt_critical_s": 2.0 / w})
-        self.record["dt_min_s"] = min(self.record.get("dt_min_s", O.dt), O.dt)
