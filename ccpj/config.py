@@ -384,7 +384,8 @@ def to_toml(cfg: dict) -> str:
 # 2: the indenter starts on the faceted surface's own height (fast: 0.19 mm of travel in air before).
 # 3: receiving skirts: the faces' facets run on past the edges their mating edge rings press near
 #    (ccpj/contact_layout.py), so a turning joint's edge ring stays on the face.
-MODEL_VERSION = 3
+# 4: bore guide rings of 12 overlapping spheres instead of 6 with gaps (ccpj/contact_layout.py GUIDES_PER_RING).
+MODEL_VERSION = 4
 
 
 def config_hash(cfg: dict) -> str:

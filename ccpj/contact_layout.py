@@ -69,7 +69,11 @@ EDGE_PROBE_MIN_RADIUS = 0.3e-3
 SHARP_EDGE_RADIUS = 0.02e-3       # m: a sharp edge (Rp = 0) is a 0.02 mm fillet
 SURFACE_PROBE_MIN_RADIUS = 0.1e-3  # m, for the same reason (near the bore the band triangles are small)
 GUIDE_RADIUS = 0.15e-3            # m
-GUIDES_PER_RING = 6               # gap between guides (0.27 mm) < string diameter
+# 12 guides: neighbours overlap (chord 0.28 mm < 0.30 mm), so the ring's inner envelope lies between the bore
+# (0.39 mm) and 0.47 mm and the string can only leave by sinking into a guide.  With 6 (gaps of 0.24 mm) the
+# default 40 deg beam at 120 N squeezed its string between two guides of the base bead at 19.96 mm: its joint's
+# bores were 0.56 mm out of line and the kinked string pressed 44 N on each of the two (issue 10).
+GUIDES_PER_RING = 12
 GUIDE_INSET = 0.5e-3              # m, guide rings sit this far inside each bore end
 INDENTER_SECTOR = math.radians(60)  # outer-cylinder facets within +-60 deg of the top
 MAX_EDGE_STRIP_FRACTION = 0.4       # of the face: the interior bands keep at least 20 %

@@ -41,6 +41,17 @@ HIDDEN = {
 TABLE_S2 = {"apparent_bending_modulus_MPa": 229.9, "loss_factor": 0.54}
 
 
+def merged_rows(path: Path, rows: list[dict], order: list[str]) -> pd.DataFrame:
+    """study.csv with this invocation's rows in place of earlier ones for the same cases: a run with
+    --only keeps the other cases' rows (it used to drop them), in the study's case order."""
+    new = pd.DataFrame(rows)
+    if path.exists():
+        old = pd.read_csv(path)
+        new = pd.concat([old[~old["case"].isin(new["case"])], new], ignore_index=True)
+    rank = {c: i for i, c in enumerate(order)}
+    return new.sort_values("case", key=lambda c: c.map(lambda x: rank.get(x, len(rank)))).reset_index(drop=True)
+
+
 def main(argv=None) -> int:
     from discrepancy.__main__ import main as workflow
     from discrepancy.synthetic import make
@@ -77,7 +88,7 @@ def main(argv=None) -> int:
                      "best_candidate": res.get("best_candidate", ""),
                      "gap_norm_before": res["gap_norm_before"], "gap_norm_after": res["gap_norm_after"],
                      "shrink": res["shrink"], "reason": res["reason"], "wall_s": time.time() - t0})
-        write_csv(out / "study.csv", pd.DataFrame(rows))
+        write_csv(out / "study.csv", merged_rows(out / "study.csv", rows, cases))
     print(pd.DataFrame(rows).drop(columns=["reason"]).to_string(index=False))
     return 0
 

@@ -446,7 +446,11 @@ class BeamTest:
                 edge = min(done, togo)
                 v = speed * max(0.05, math.sin(0.5 * math.pi * edge / ramp)) if edge < ramp else speed
                 n = max(1, int(round(sample_every / speed / O.dt)))      # O.dt may have been lowered
-                if v * n * O.dt > togo:
+                # The stroke's last sample takes up what is left when less than half a sample would remain:
+                # a load cell averages over its sample interval, and a remainder of a few steps read the
+                # force of one instant of vibration (the fast 90 deg F(20 mm) came out 2.93 N between
+                # samples of 3.10 N, and moved 5.6 % when the speed was halved).
+                if v * n * O.dt > togo or togo - v * n * O.dt < 0.5 * v * n * O.dt:
                     n = max(1, int(math.ceil(togo / (v * O.dt))))
                     v = togo / (n * O.dt)
                 vel = V3(0, 0, 0)
