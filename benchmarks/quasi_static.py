@@ -36,6 +36,7 @@ def main() -> int:
     ap.add_argument("--with-120", action="store_true", help="also the 120 N cycles")
     ap.add_argument("--no-unscaled", action="store_true", help="skip the runs at the beads' true mass")
     ap.add_argument("--only-120", action="store_true", help="only the 120 N cycles")
+    ap.add_argument("--workers", type=int, default=2, help="runs at a time (1 beside another benchmark)")
     args = ap.parse_args()
     cases = {}
     for a in args.angles:
@@ -48,7 +49,7 @@ def main() -> int:
             cases[f"a{a}_50N_unscaled"] = base + ["numerics.bead_density_scale=1"]   # the beads' true inertia
         if args.with_120 or args.only_120:
             cases[f"a{a}_120N"] = base + ["test.pretension_N=120"]
-    res = run_cases(cases, args.runs)
+    res = run_cases(cases, args.runs, workers=args.workers)
     ok = True
     print(f"\n{'case':<20}{'E_app':>8}{'eta':>8}{'W_D mJ':>8}{'F20 N':>8}{'resid':>8}{'chat %':>8}{'KE %':>7}"
           f"{'books %':>8}{'damp/loop':>10}{'wall s':>8}")
@@ -83,6 +84,10 @@ def main() -> int:
                 ok &= good
                 parts.append(f"{lab} {d:+.4f}" if k == "loss_factor" else f"{lab} {d * 100:+.2f} %")
                 parts[-1] += "" if good else " (OUT)"
+            # not a target: the loop without its resin damping share (friction, what a slow test sees);
+            # shown because the 90 deg loop's damping share moves with the speed (README, known limits)
+            fr = [q["metrics"]["W_D_J"] * (1 - q["record"]["energy_books"]["damping_fraction_of_loop"]) for q in (r, base)]
+            parts.append(f"[W_D less resin damping {rel(*fr) * 100:+.2f} %]")
             print(f"  {a} deg, {v.replace('_', ' ')}: " + "; ".join(parts))
     return 0 if ok else 1
 
