@@ -10,8 +10,9 @@ nothing of the hidden change) and one curve per repeat: the model's curve with
 its force scaled by a repeat factor 1 + N(0, noise) (beam-to-beam scatter,
 the seed's repeats; 5 % by default) and a load cell's white noise of 0.01 N,
 resampled every 0.02 mm of travel like an Instron export, without the phase
-column.  The hidden change is written to DIR/.hidden.json, which the workflow
-never reads (folders starting with '.' are not conditions).
+column.  The hidden change (the answer key) is written beside the folder, to
+DIR.hidden.json, so that the measured folder itself holds nothing but what a
+lab would hand over.
 """
 from __future__ import annotations
 
@@ -79,7 +80,7 @@ def make(out: Path, conditions: list[tuple[str, list[str]]], hidden: list[str], 
         write_text(out / c.name / "conditions.toml", _toml(c.settings))
         for r in range(repeats):
             write_csv(out / c.name / f"repeat{r + 1}.csv", noisy_repeat(curve, rng, noise))
-    write_json(out / ".hidden.json", {"hidden": hidden, "noise": noise, "repeats": repeats, "seed": seed})
+    write_json(out.parent / f"{out.name}.hidden.json", {"hidden": hidden, "noise": noise, "repeats": repeats, "seed": seed})
     return out
 
 

@@ -134,6 +134,14 @@ def make_measured(tmp_path, cache, hidden, seed=7, conditions=CONDITIONS):
         cmd += ["--hidden", h]
     r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 0, r.stdout + r.stderr
+    # the folder is what a lab would hand over: conditions and curves, no answer key, no hidden key named
+    files = [p for p in m.rglob("*") if p.is_file()]
+    assert {p.suffix for p in files} <= {".toml", ".csv"}, files
+    assert all(p.parent.parent == m for p in files), files
+    for h in hidden:
+        key, value = h.split("=")
+        said = f"{key.split('.')[-1]} = {value}"
+        assert not any(said in p.read_text() for p in files if p.suffix == ".toml"), (h, files)
     return m
 
 
