@@ -74,21 +74,44 @@ def _label(run) -> str:
 
 
 def _figure_vs_travel(runs, out: Path, column: str, ylabel: str, title: str, name: str) -> str | None:
-    """One curve per successful run of ``column`` against the indenter travel; PNG + CSV."""
+    """``column`` against the indenter travel, one panel per (cone angle, pretension) and one curve per
+    successful run in it, named by its folder (the panel's title has the condition); PNG + CSV.  One panel
+    for everything buried the curves under a legend of 40 names once a runs folder held the benchmarks."""
     ok = [r for r in runs if r["curve"] is not None]
     if not ok:
         return None
-    fig, ax = plt.subplots(figsize=(6.4, 4.4))
-    rows = []
+    def condition(r):
+        c = r["record"].get("config", {})
+        return (float(c.get("bead", {}).get("cone_angle_deg", float("nan"))),
+                float(c.get("test", {}).get("pretension_N", float("nan"))))
+    groups: dict = {}
     for r in ok:
-        c = r["curve"]
-        ax.plot(c["displacement_mm"], c[column], lw=1.4, label=_label(r))
-        rows.append(c.assign(run=r["name"])[["run", "phase", "displacement_mm", column]])
-    ax.set_xlabel("indenter travel (mm)")
-    ax.set_ylabel(ylabel)
-    ax.set_title(title)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+        groups.setdefault(condition(r), []).append(r)
+    keys = sorted(groups)
+    ncols = min(2, len(keys))
+    nrows = -(-len(keys) // ncols)
+    most = max(len(g) for g in groups.values())
+    legend_rows = -(-most // 2) if most > 6 else 0        # a long legend goes under its panel, two columns
+    panel_h = 4.0 + 0.17 * legend_rows
+    fig, axes = plt.subplots(nrows, ncols, figsize=(6.4 * ncols, panel_h * nrows), squeeze=False,
+                             constrained_layout=True)
+    rows = []
+    for ax, key in zip(axes.flat, keys):
+        for r in groups[key]:
+            c = r["curve"]
+            ax.plot(c["displacement_mm"], c[column], lw=1.2, label=r["name"])
+            rows.append(c.assign(run=r["name"])[["run", "phase", "displacement_mm", column]])
+        ax.set_xlabel("indenter travel (mm)")
+        ax.set_ylabel(ylabel)
+        ax.set_title(f"{key[0]:g} deg, {key[1]:g} N")
+        ax.grid(alpha=0.3)
+        if len(groups[key]) > 6:
+            ax.legend(fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, frameon=False)
+        else:
+            ax.legend(fontsize=7)
+    for ax in list(axes.flat)[len(keys):]:
+        ax.set_visible(False)
+    fig.suptitle(title)
     save_figure(fig, out / f"{name}.png")
     write_csv(out / f"{name}.csv", pd.concat(rows))
     return f"{name}.png"
