@@ -120,3 +120,26 @@ def test_edge_rings_stay_on_the_face_as_the_joint_turns(angle, res):
         dist, d, n, near = min((_point_triangle(c, t) for t in facets), key=lambda x: x[0])
         foot = c - d * n
         assert np.linalg.norm(foot - near) < 1e-12, (p.role, res)
+
+
+def test_a_bore_guide_ring_has_no_gap_for_the_string():
+    """Each ring of bore guides closes the bore: neighbouring guides overlap, so a string pressed
+    sideways can leave only by sinking into a guide (with gaps, the default 40 deg beam at 120 N pressed
+    its string out between two guides, issue 10), and the ring's inner envelope lies between the bore
+    radius and the string radius beyond it."""
+    g = BeadGeometry.from_mm(15, 15, 0.78, 40, 0.05)
+    guides = _layout().guides
+    rings: dict = {}
+    for centre, radius in guides:
+        rings.setdefault(round(float(centre[0]), 9), []).append((np.asarray(centre), radius))
+    assert len(rings) == 2
+    for ring in rings.values():
+        phi = sorted(math.atan2(c[2], c[1]) for c, _ in ring)
+        gaps = np.diff(phi + [phi[0] + 2 * math.pi])
+        (c0, r), = {(round(math.hypot(c[1], c[2]), 12), rad) for c, rad in ring}
+        chord = 2 * c0 * math.sin(max(gaps) / 2)
+        assert chord < 2 * r, f"guides {chord * 1e3:.3f} mm apart, diameter {2 * r * 1e3:.3f} mm"
+        # the envelope midway between two guides, from the axis
+        half = max(gaps) / 2
+        mid = c0 * math.cos(half) - math.sqrt(r ** 2 - (c0 * math.sin(half)) ** 2)
+        assert g.inner_radius - 1e-12 <= mid < g.inner_radius + RS
