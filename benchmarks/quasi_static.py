@@ -84,7 +84,7 @@ def main() -> int:
                 ok &= good
                 parts.append(f"{lab} {d:+.4f}" if k == "loss_factor" else f"{lab} {d * 100:+.2f} %")
                 parts[-1] += "" if good else " (OUT)"
-            # not a target: the loop without its resin damping share (friction, what a slow test sees);
+            # not a target: the loop less its resin damping share (the nearest figure to a slow test's loop);
             # shown because the 90 deg loop's damping share moves with the speed (README, known limits)
             fr = [q["metrics"]["W_D_J"] * (1 - q["record"]["energy_books"]["damping_fraction_of_loop"]) for q in (r, base)]
             parts.append(f"[W_D less resin damping {rel(*fr) * 100:+.2f} %]")

@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import html
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -80,10 +81,10 @@ def _figure_vs_travel(runs, out: Path, column: str, ylabel: str, title: str, nam
     ok = [r for r in runs if r["curve"] is not None]
     if not ok:
         return None
-    def condition(r):
+    def condition(r):            # a record without the keys goes to one panel of its own ("?")
         c = r["record"].get("config", {})
-        return (float(c.get("bead", {}).get("cone_angle_deg", float("nan"))),
-                float(c.get("test", {}).get("pretension_N", float("nan"))))
+        return (float(c.get("bead", {}).get("cone_angle_deg", math.inf)),
+                float(c.get("test", {}).get("pretension_N", math.inf)))
     groups: dict = {}
     for r in ok:
         groups.setdefault(condition(r), []).append(r)
@@ -103,7 +104,7 @@ def _figure_vs_travel(runs, out: Path, column: str, ylabel: str, title: str, nam
             rows.append(c.assign(run=r["name"])[["run", "phase", "displacement_mm", column]])
         ax.set_xlabel("indenter travel (mm)")
         ax.set_ylabel(ylabel)
-        ax.set_title(f"{key[0]:g} deg, {key[1]:g} N")
+        ax.set_title(" ".join("?" if math.isinf(v) else f"{v:g} {u}" for v, u in zip(key, ("deg,", "N"))))
         ax.grid(alpha=0.3)
         if len(groups[key]) > 6:
             ax.legend(fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, frameon=False)
