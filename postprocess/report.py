@@ -68,10 +68,20 @@ def load_runs(root: Path, skip=None) -> list[dict]:
     return runs
 
 
-def _label(run) -> str:
+def _condition(run) -> tuple[float, float]:
+    """(cone angle, pretension) of a run; inf where its record lacks the key (sorts last, prints '?')."""
     c = run["record"].get("config", {})
-    b, t = c.get("bead", {}), c.get("test", {})
-    return f"{run['name']}: {b.get('cone_angle_deg', '?'):g} deg, {t.get('pretension_N', '?'):g} N"
+    return (float(c.get("bead", {}).get("cone_angle_deg", math.inf)),
+            float(c.get("test", {}).get("pretension_N", math.inf)))
+
+
+def _condition_text(key: tuple[float, float]) -> str:
+    a, t = ("?" if math.isinf(v) else f"{v:g}" for v in key)
+    return f"{a} deg, {t} N"
+
+
+def _label(run) -> str:
+    return f"{run['name']}: {_condition_text(_condition(run))}"
 
 
 def _figure_vs_travel(runs, out: Path, column: str, ylabel: str, title: str, name: str) -> str | None:
@@ -81,13 +91,9 @@ def _figure_vs_travel(runs, out: Path, column: str, ylabel: str, title: str, nam
     ok = [r for r in runs if r["curve"] is not None]
     if not ok:
         return None
-    def condition(r):            # a record without the keys goes to one panel of its own ("?")
-        c = r["record"].get("config", {})
-        return (float(c.get("bead", {}).get("cone_angle_deg", math.inf)),
-                float(c.get("test", {}).get("pretension_N", math.inf)))
     groups: dict = {}
     for r in ok:
-        groups.setdefault(condition(r), []).append(r)
+        groups.setdefault(_condition(r), []).append(r)
     keys = sorted(groups)
     ncols = min(2, len(keys))
     nrows = -(-len(keys) // ncols)
@@ -104,7 +110,7 @@ def _figure_vs_travel(runs, out: Path, column: str, ylabel: str, title: str, nam
             rows.append(c.assign(run=r["name"])[["run", "phase", "displacement_mm", column]])
         ax.set_xlabel("indenter travel (mm)")
         ax.set_ylabel(ylabel)
-        ax.set_title(" ".join("?" if math.isinf(v) else f"{v:g} {u}" for v, u in zip(key, ("deg,", "N"))))
+        ax.set_title(_condition_text(key))
         ax.grid(alpha=0.3)
         if len(groups[key]) > 6:
             ax.legend(fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, frameon=False)

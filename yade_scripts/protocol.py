@@ -450,7 +450,7 @@ class BeamTest:
                 # a load cell averages over its sample interval, and a remainder of a few steps read the
                 # force of one instant of vibration (the fast 90 deg F(20 mm) came out 2.93 N between
                 # samples of 3.10 N, and moved 5.6 % when the speed was halved).
-                if v * n * O.dt > togo or togo - v * n * O.dt < 0.5 * v * n * O.dt:
+                if togo < 1.5 * v * n * O.dt:       # (also when this sample would overshoot)
                     n = max(1, int(math.ceil(togo / (v * O.dt))))
                     v = togo / (n * O.dt)
                 vel = V3(0, 0, 0)
