@@ -130,7 +130,8 @@ SCHEMA: tuple[Param, ...] = (
           "issue 10: ccpj/contact_layout.py (EDGE_PROBE_MIN_RADIUS); the geometric overlap limit (half of it) must "
           "exceed the resin's elastic approach under an edge at 120 N (0.100 mm measured at 40 deg, fast, 23.9 N "
           "on one probe: 0.2 mm stopped that cycle at 7.5 mm)",
-          "smallest radius of the edge-probe spheres (geometry only: their stiffness is set per probe)",
+          "smallest radius of the rim-ring probe spheres (geometry only: their stiffness is set per probe; the "
+          "tip ring's are 1 mm, ccpj/contact_layout.py TIP_PROBE_MIN_RADIUS)",
           bounds=(0.0, 1.0, False, True)),
     Param("numerics.timestep_rule", str, "contacts", "-",
           "issue 10, item 5 (yade_scripts/timestep.py; grounded_bound until then)",
@@ -161,8 +162,10 @@ SCHEMA: tuple[Param, ...] = (
           "mass scaling of the string nodes to lift the time step", bounds=_POS),
     Param("numerics.max_overlap_to_half_space", float, 1.5, "-",
           "issue 10 (replaces the 0.05 mm rule of issue 3): ccpj/half_space.py, README design note",
-          "a run stops when a probe overlaps its facet by more than this times the approach of two resin "
-          "half-spaces under that joint's contact forces (beads sinking faster than elasticity allows)", bounds=(1.0, None, True, None)),
+          "a run stops when a surface probe overlaps its facet by more than this times the approach of two resin "
+          "half-spaces under that joint's contact forces (beads sinking faster than elasticity allows; edge-ring "
+          "probes are line contacts whose springs give the line-contact approach by construction: "
+          "yade_scripts/protocol.py Monitor.overlap_acceptance)", bounds=(1.0, None, True, None)),
     Param("numerics.max_overlap_to_probe_radius", float, 0.5, "-",
           "chosen (README design note): past its radius a probe's centre crosses the facet and the contact normal flips",
           "a run stops when a probe overlaps its facet by more than this fraction of its own radius "
@@ -385,7 +388,9 @@ def to_toml(cfg: dict) -> str:
 # 3: receiving skirts: the faces' facets run on past the edges their mating edge rings press near
 #    (ccpj/contact_layout.py), so a turning joint's edge ring stays on the face.
 # 4: bore guide rings of 12 overlapping spheres instead of 6 with gaps (ccpj/contact_layout.py GUIDES_PER_RING).
-MODEL_VERSION = 4
+# 5: the male-tip ring: 12 probes, each on a receiving triangle and mask bit of its own (ccpj/contact_layout.py
+#    TIP_RING_PROBES), instead of 1-2 per facet segment that touched 2-7 of the female face's narrow facets at once.
+MODEL_VERSION = 5
 
 
 def config_hash(cfg: dict) -> str:

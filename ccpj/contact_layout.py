@@ -11,9 +11,11 @@ YADE has no facet-facet contact, so a bead carries two kinds of members
     bead's female facets (so a probe starts as far as it can from a facet edge,
     where a sphere would touch two triangles and feel double force), a probe
     radius below the male face;
-  - male-tip edge probes, a ring on the fillet centre of the acute male tip
-    edge (corner C, at the bore), radius max(Rp, EDGE_PROBE_MIN_RADIUS), so the
-    sphere is the rounded edge itself;
+  - male-tip edge probes, a ring of TIP_RING_PROBES at the acute male tip edge
+    (corner C, at the bore), radius max(Rp, TIP_PROBE_MIN_RADIUS), each
+    touching the next bead's female face where the fillet does, on a receiving
+    triangle of its own (tip facets, in the cone's tangent plane, seen by that
+    probe only; see TIP_RING_PROBES for why);
   - female-rim edge probes, a ring on the fillet centre of the acute female rim
     (corner A, the outer edge of the cavity), which press on the previous
     bead's male facets: the contact that holds a 40 deg joint closed
@@ -66,6 +68,32 @@ from ccpj.bead_geometry import BeadGeometry, fillet
 # 0.2 mm sphere stopped the 120 N cycle and 0.3 mm is the default.  A larger sphere seated on the same corner
 # touches at the same point; its contact point moves by its radius x the joint's tilt.
 EDGE_PROBE_MIN_RADIUS = 0.3e-3
+# The tip ring touches the female face at the bore, where its facets are narrowest (a chord of 0.10 mm at
+# 24 segments, 0.39 mm from the axis).  Until model version 5 its probes (0.3 mm spheres, like the rim's) sat
+# on the face's own facets, 1 (fast) or 2 (default, fine) per segment: each touched 2 (fast), 3-4 (default) and
+# up to 7 (fine) facets at once, and YADE's sphere-facet contact gives each contact the probe's full stiffness,
+# so the ring was 2-4 times stiffer than its strip (E' A / t_c) and stiffer the finer the mesh (measured after
+# the pretension, 40 deg, 50 N: 236 contacts for 120 tip probes at fast, 1440 for 480 at default, carrying 7 %
+# and 15 % of the joints' normal force; one contact per probe took the fast 40 deg E_app from 431 to 389 MPa).
+# Now each tip probe has one receiving triangle of its own, in the cone's tangent plane where the fillet touches
+# it, and a collision-mask bit of its own that only that triangle shares (yade_scripts/beam_assembly.py): one
+# contact per probe by construction.  A sphere this size spans the bore, so smaller spheres on a shared facet
+# ring cannot do it (0.1 mm ones still touched 2-3 facets at default); and a 0.1 mm sphere on its own triangle
+# reached its geometric overlap limit (half its radius) at 3.2 mm of the fast 40 deg cycle, 5.5 N on the top
+# probe of the base joint.  The ring has the same 12 probes at every resolution (12 mask bits): it sits 0.4 mm
+# from the axis, where their spacing (0.2 mm) hardly matters to a joint's moment.
+TIP_RING_PROBES = 12
+# m: the tip probes' radius (geometry only).  At one contact per probe the ring sinks as far as a line contact
+# does: 0.150 mm under 16.5 N on the top probe of the base joint at 11 mm of the fast 40 deg cycle at 120 N,
+# where a 0.3 mm sphere met its geometric limit (half its radius).  A 1 mm sphere allows 0.5 mm; seated where
+# the fillet touches, its contact point moves by its radius x the joint's turn (30 um at 0.03 rad).
+TIP_PROBE_MIN_RADIUS = 1.0e-3
+# m: how far a tip probe may slide along the face's generator and around it before its centre leaves its
+# triangle.  A 0.15 mm triangle was left by the fast 40 deg cycle's turning joints (slip drops at 4.7, 9 and
+# 14 mm of travel); around the axis the tangent plane parts from the cone by s^2 / (2 r / cos): 0.1 mm of
+# sliding there would be 12 um, beside overlaps of 3-10 um, so the width stays small.
+TIP_FACET_HALF_LENGTH = 0.6e-3
+TIP_FACET_HALF_WIDTH = 0.1e-3
 SHARP_EDGE_RADIUS = 0.02e-3       # m: a sharp edge (Rp = 0) is a 0.02 mm fillet
 SURFACE_PROBE_MIN_RADIUS = 0.1e-3  # m, for the same reason (near the bore the band triangles are small)
 GUIDE_RADIUS = 0.15e-3            # m
@@ -108,7 +136,8 @@ class Probe:
 @dataclass
 class BeadLayout:
     male_facets: np.ndarray     # (n, 3, 3) triangles, bead frame
-    female_facets: np.ndarray
+    female_facets: np.ndarray   # the female face from the rim to the tip strip (surface probes)
+    tip_facets: np.ndarray      # one triangle per tip probe on the female face at the bore (tip ring only)
     outer_facets: np.ndarray    # top of the outer cylinder (indenter); used on the tip bead
     probes: list
     guides: list                # list of (center, radius)
@@ -219,6 +248,19 @@ def _strip_triangles(p0, p1, n_az: int, phase: float) -> list:
     return tris
 
 
+def _tangent_triangle(point, u, phi: float, half_length: float, half_width: float) -> np.ndarray:
+    """A triangle in the tangent plane of the surface of revolution at the (x, r) point revolved to azimuth
+    phi (u: the generator's unit (x, r) direction), holding the rectangle of +-half_length along the
+    generator and +-half_width around it centred there: its base crosses the generator half_length along
+    u, its apex lies 3 half_length back (towards the rim, where the face is)."""
+    centre = _revolve_point(point[0], point[1], phi)
+    along = np.array([u[0], u[1] * math.cos(phi), u[1] * math.sin(phi)])
+    around = np.array([0.0, -math.sin(phi), math.cos(phi)])
+    return np.array([centre + half_length * along + 2 * half_width * around,
+                     centre + half_length * along - 2 * half_width * around,
+                     centre - 3 * half_length * along])
+
+
 def _incentre(tri: np.ndarray):
     """(incentre, area, inradius) of a triangle."""
     a = np.linalg.norm(tri[1] - tri[2])
@@ -292,6 +334,7 @@ def bead_layout(geom: BeadGeometry, E: float, nu: float, string_radius: float,
     # seated on the mating facets at the same point
     r_geom = max(geom.edge_radius, SHARP_EDGE_RADIUS)
     r_edge = max(geom.edge_radius, edge_probe_radius)
+    r_tip = max(geom.edge_radius, TIP_PROBE_MIN_RADIUS)
     cA, tA, _, _ = fillet(A, D, B, r_geom)      # female rim: neighbours D (outer surface) and B
     cC, tC, _, _ = fillet(C, B, D, r_geom)      # male tip: neighbours B (bore) and D
     # straight parts of the two conical faces (between the fillet tangent points)
@@ -341,17 +384,24 @@ def bead_layout(geom: BeadGeometry, E: float, nu: float, string_radius: float,
             probes.append(Probe(centre - r_p * n3(phi), r_p, k_area * area, "male_surface", n3(phi)))
     # edge rings: male tip (C) takes the strip next to the cavity bottom, female rim (A)
     # the strip next to the rim; each ring's springs share the exact strip area
-    n_edge = n_az * res.edge_probes_per_segment
     strip_tip = _conical_strip_area(band_pts_female[-1], f1)
     strip_rim = _conical_strip_area(f0, band_pts_female[0])
     shift = np.array([L, 0.0, 0.0])
+    # tip ring: each probe on a triangle of its own (TIP_RING_PROBES) in the female cone's tangent plane at the
+    # foot of the tip fillet's centre (next bead's frame); rim ring seated on the previous bead's male facets
+    tip_facets = []
+    foot = f0 + uF * float((cC - shift[:2] - f0) @ uF)        # (x, r) of the foot, next bead's frame
+    for j in range(TIP_RING_PROBES):
+        phi = math.pi / 2 + 2 * math.pi * j / TIP_RING_PROBES     # one probe at the top
+        tri = _tangent_triangle(foot, uF, phi, TIP_FACET_HALF_LENGTH, TIP_FACET_HALF_WIDTH)
+        tip_facets.append(tri)
+        tip = seat_on_facets(_revolve_point(*cC, phi), r_tip, [tri + shift])
+        probes.append(Probe(tip, r_tip, k_area * strip_tip / TIP_RING_PROBES, "male_tip_edge"))
+    tip_facets = np.array(tip_facets)
+    n_edge = n_az * res.edge_probes_per_segment
     for j in range(n_edge):
         phi = phase + 2 * math.pi * (j + 0.5) / n_edge
-        # tip ring seated on the next bead's female facets, rim ring on the previous
-        # bead's male facets (both expressed in the frame of the facets)
-        tip = seat_on_facets(_revolve_point(*cC, phi), r_edge, female_facets + shift)
         rim = seat_on_facets(_revolve_point(*cA, phi) + shift, r_edge, male_facets) - shift
-        probes.append(Probe(tip, r_edge, k_area * strip_tip / n_edge, "male_tip_edge"))
         probes.append(Probe(rim, r_edge, k_area * strip_rim / n_edge, "female_rim_edge", n3(phi)))
 
     # bore guides, at both ends of the bore
@@ -376,7 +426,7 @@ def bead_layout(geom: BeadGeometry, E: float, nu: float, string_radius: float,
         outer += [[q00, q10, q11], [q00, q11, q01]]
 
     return BeadLayout(
-        male_facets=male_facets, female_facets=female_facets, outer_facets=np.array(outer),
+        male_facets=male_facets, female_facets=female_facets, tip_facets=tip_facets, outer_facets=np.array(outer),
         probes=probes, guides=guides,
         guide_kn=Ep * 2 * string_radius, indenter_kn=indenter_stiffness(E, nu, geom.outer_radius),
         ks_ratio=(1 - nu) / 2, surface_probe_radius=r_surf, edge_probe_radius=r_edge,

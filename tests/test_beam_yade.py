@@ -116,3 +116,19 @@ def test_the_contacts_time_step_is_the_real_stability_limit(cli, angle):
     below, above = grow(0.95), grow(1.1)
     assert below["ke_max_J"] < 1e-6, below                     # at rest: micro-joules at most
     assert above["ke_max_J"] > 1e3 * max(below["ke_max_J"], 1e-9), above
+
+
+def test_every_probe_touches_one_facet_at_rest(cli):
+    """After the pretension each probe has one contact: YADE gives every facet a sphere touches a contact
+    with the probe's full stiffness, so two would double it.  Until model version 5 the tip ring's probes
+    touched 2 facets each at fast (236 contacts for 120 probes) and 3-4 at default, a tip ring 2-4 times
+    stiffer than its strip; now each has a triangle and a mask bit of its own."""
+    res = cli("tests/yade_probes/contacts_per_probe.py", "40")
+    assert res.returncode == 0, res.stderr[-800:]
+    out = json.loads(res.stdout.strip().splitlines()[-1])
+    from ccpj.contact_layout import TIP_RING_PROBES
+    hist = out["contacts_per_probe"]
+    assert hist["male_tip_edge"] == {"1": TIP_RING_PROBES * (out["beads"] - 1)}, hist
+    for role, h in hist.items():
+        assert set(h) <= {"0", "1"} and h.get("1", 0) > 0, (role, h)
+

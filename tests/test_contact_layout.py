@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from ccpj.bead_geometry import BeadGeometry
-from ccpj.contact_layout import (bead_layout, contact_layer_thickness, plane_strain_modulus,
-                                 _conical_strip_area)
+from ccpj.contact_layout import (TIP_PROBE_MIN_RADIUS, TIP_RING_PROBES, bead_layout, contact_layer_thickness,
+                                 plane_strain_modulus, _conical_strip_area)
 
 E, NU, RS = 0.571e9, 0.4, 0.275e-3
 
@@ -39,10 +39,44 @@ def test_stiffness_scales_with_modulus_not_with_probe_radius():
 
 def test_edge_rings_sit_on_the_fillet_and_touch_the_mating_face():
     lay = _layout(40, rp=0.5)
-    edges = [p for p in lay.probes if p.role != "male_surface"]
-    assert edges and all(p.radius == pytest.approx(0.5e-3) for p in edges)
+    rim = [p for p in lay.probes if p.role == "female_rim_edge"]
+    tip = [p for p in lay.probes if p.role == "male_tip_edge"]
+    assert rim and all(p.radius == pytest.approx(0.5e-3) for p in rim)          # the fillet itself
+    assert len(tip) == TIP_RING_PROBES and all(p.radius == pytest.approx(TIP_PROBE_MIN_RADIUS) for p in tip)
     roles = {p.role for p in lay.probes}
     assert roles == {"male_surface", "male_tip_edge", "female_rim_edge"}
+
+
+@pytest.mark.parametrize("res", ["fast", "default", "fine"])
+@pytest.mark.parametrize("angle,rp", [(30, 0.0), (40, 0.05), (40, 1.2), (60, 0.3), (90, 0.05), (90, 0.6)])
+def test_each_tip_probe_sits_in_the_middle_of_its_own_triangle(angle, rp, res):
+    """Tip probe j touches tip facet j (the only facet its collision-mask bit lets it touch,
+    test_beam_yade.py counts the contacts) a radius from its plane, with the foot of its centre at the
+    triangle's middle: it may slide TIP_FACET_HALF_LENGTH along the face and TIP_FACET_HALF_WIDTH around it.  Until model
+    version 5 the tip probes sat on the female face's own facets, 0.10 mm wide at the bore, and touched 2
+    (fast) to 7 (fine) of them: a tip ring 2-4 times too stiff, and stiffer the finer the mesh."""
+    from ccpj.contact_layout import TIP_FACET_HALF_LENGTH, TIP_FACET_HALF_WIDTH, _point_triangle
+    g = BeadGeometry.from_mm(15, 15, 0.78, angle, rp)
+    lay = bead_layout(g, E, NU, RS, res)
+    shift = np.array([g.length, 0.0, 0.0])
+    tips = [p for p in lay.probes if p.role == "male_tip_edge"]
+    assert len(tips) == TIP_RING_PROBES == len(lay.tip_facets)
+    A, B = g.corners[0], g.corners[1]
+    u = (B - A) / np.linalg.norm(B - A)
+    for p, tri in zip(tips, lay.tip_facets):
+        dist, d, n, foot = _point_triangle(p.center, tri + shift)
+        assert dist == pytest.approx(p.radius, abs=1e-9)
+        # the foot is on the cone (the female face's generator line) ...
+        x, r = foot[0] - g.length, math.hypot(foot[1], foot[2])
+        assert abs(np.cross(u, np.array([x, r]) - A)) < 1e-9
+        # ... and the probe may slide TIP_FACET_HALF_LENGTH along the generator, TIP_FACET_HALF_WIDTH around
+        phi = math.atan2(foot[2], foot[1])
+        along = np.array([u[0], u[1] * math.cos(phi), u[1] * math.sin(phi)])
+        around = np.array([0.0, -math.sin(phi), math.cos(phi)])
+        for sa in (-1, 1):
+            for sw in (-1, 1):
+                q = foot + 0.999 * (sa * TIP_FACET_HALF_LENGTH * along + sw * TIP_FACET_HALF_WIDTH * around)
+                assert _point_triangle(q, tri + shift)[0] < 1e-12
 
 
 @pytest.mark.parametrize("res", ["fast", "default"])
@@ -116,7 +150,7 @@ def test_edge_rings_stay_on_the_face_as_the_joint_turns(angle, res):
         if p.role == "female_rim_edge":
             c, facets = p.center + shift + 0.2 * p.radius * radial, lay.male_facets
         else:
-            c, facets = p.center - 0.2 * p.radius * radial, lay.female_facets + shift
+            c, facets = p.center - 0.2 * p.radius * radial, lay.tip_facets + shift
         dist, d, n, near = min((_point_triangle(c, t) for t in facets), key=lambda x: x[0])
         foot = c - d * n
         assert np.linalg.norm(foot - near) < 1e-12, (p.role, res)

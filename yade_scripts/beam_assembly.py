@@ -15,6 +15,7 @@ the 380 mm string as a lumped spring, so the tension changes during bending
 Collision masks decide who may touch whom (bit pairs, alternating with the
 bead parity so that neighbours' probes never meet each other):
     male probes of bead k   <->  female facets of bead k+1
+    male-tip probe j of k   <->  tip facet j of bead k+1 (one triangle, one bit per probe)
     female-rim probes of k+1 <-> male facets of bead k
     bore guides of bead k   <->  string cylinders
     indenter                <->  outer facets of the tip bead
@@ -39,6 +40,14 @@ GRAVITY = 9.81
 
 # mask bits
 MALE_E, MALE_O, RIM_E, RIM_O, GUIDE_E, GUIDE_O, INDENT = 1, 2, 4, 8, 16, 32, 64
+# tip probe j and the tip facet j it presses on share bit TIP_BIT0 << j and nothing else: one contact per tip
+# probe (ccpj/contact_layout.py TIP_RING_PROBES).  No parity is needed: a bead's tip probes are a bead length
+# from the previous bead's tip facets, and its own are in its clump.
+TIP_BIT0 = 128
+
+
+def tip_mask(j: int) -> int:
+    return TIP_BIT0 << j
 TINY_MASS = 1e-12      # kg, members of a clump (their inertia is overridden)
 MEMBER_DENSITY = 1e-6  # kg/m3 of probe and guide spheres: they must not weigh in the clump
 CARRIER_RADIUS = 1e-5  # m
@@ -227,18 +236,24 @@ def build_beam(cfg: dict) -> Beam:
             bodies.append(_member(utils.facet([V3(*(v + shift)) for v in tri], material=mats["facet"]), m["male_facet"]))
         for tri in layout.female_facets:
             bodies.append(_member(utils.facet([V3(*(v + shift)) for v in tri], material=mats["facet"]), m["female_facet"]))
+        for j, tri in enumerate(layout.tip_facets):
+            bodies.append(_member(utils.facet([V3(*(v + shift)) for v in tri], material=mats["facet"]), tip_mask(j)))
         if k == n - 1:
             for tri in layout.outer_facets:
                 bodies.append(_member(utils.facet([V3(*(v + shift)) for v in tri], material=mats["facet"]), INDENT))
         first_probe = len(bodies)
         where = []
+        tips = 0
         for p in layout.probes:
             if k == n - 1 and p.role != "female_rim_edge":
                 continue        # the tip bead has no next bead to press on
             if k == 0 and p.role == "female_rim_edge":
                 continue        # nor the base bead a previous one
             mat = _probe_material(probe_mats, p.kn, p.radius, layout.ks_ratio, mu_bb)
-            mask = m["rim_probe"] if p.role == "female_rim_edge" else m["male_probe"]
+            if p.role == "male_tip_edge":
+                mask, tips = tip_mask(tips), tips + 1           # the layout's j-th tip probe, on tip facet j
+            else:
+                mask = m["rim_probe"] if p.role == "female_rim_edge" else m["male_probe"]
             centre = p.center + shift
             if gap_of["amplitude"] > 0 and p.role == "male_surface":        # bead k's probes on joint k
                 centre = centre - gap_of["gap"](k, p.center) * p.normal

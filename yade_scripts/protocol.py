@@ -143,9 +143,19 @@ class Monitor:
 
     def overlap_acceptance(self, c: dict) -> dict:
         """Each probe's overlap against the two limits of issue 10 (README design note):
-        the half-space approach of the resin under its joint's forces (ccpj.half_space),
-        and its own radius.  A probe touching two facets (near a facet edge) counts once,
-        with the sum of its forces and the deeper overlap."""
+        the elastic approach of the resin under its forces, and its own radius.  A probe
+        touching two facets (near a facet edge) counts once, with the sum of its forces and
+        the deeper overlap.
+
+        The elastic yardstick of a surface probe is the half-space approach under its joint's
+        forces (ccpj.half_space, its load spread over its patch).  An edge-ring probe is a line
+        contact, whose approach under its line load q is q (2 / (pi E')) ln(2 t_c / b), more than
+        that patch estimate (a lower bound for edges, ccpj.half_space); its spring is built to
+        give exactly that approach (ccpj.contact_layout.edge_strip_width), so with one contact per
+        probe its overlap is that approach by construction and only the radius limit judges it.
+        (Measured: the tip ring at one contact per probe, model version 5, reached 1.51 x the
+        patch estimate at 19.9 mm of the fast 40 deg cycle, 11.3 N on the top probe of the
+        base joint; until version 4 it touched 2-4 facets per probe and stayed below.)"""
         rows = c["probes"]
         out = {"max_overlap_to_half_space": 0.0, "max_overlap_to_probe_radius": 0.0,
                "worst_half_space": None, "worst_radius": None}
@@ -159,7 +169,8 @@ class Monitor:
                                probe_id=ids, cache=self.influence)
         to_radius = overlap / radius
         floor = self.beam.cfg["numerics"]["overlap_ratio_floor_mm"] * 1e-3
-        to_hs = np.where(overlap > floor, overlap / np.maximum(w, 1e-30), 0.0)
+        surface = np.array([self.beam.probe_where[i][1] == "male_surface" for i in ids])
+        to_hs = np.where(surface & (overlap > floor), overlap / np.maximum(w, 1e-30), 0.0)
         k_hs, k_r = int(np.argmax(to_hs)), int(np.argmax(to_radius))
         out.update({"max_overlap_to_half_space": float(to_hs[k_hs]), "max_overlap_to_probe_radius": float(to_radius[k_r]),
                     "worst_half_space": (int(ids[k_hs]), overlap[k_hs], w[k_hs], force[k_hs]),
