@@ -7,13 +7,26 @@ samples), so the ratio is the numerics' alone; targets: default cycle <= 5 min a
 >= 4x faster, fast <= 40 s.
 
     /usr/bin/python3.11 benchmarks/speed.py [--resolution default] [--angles 40 90] [--runs runs/speed]
+        [--against-commit REV]
+
+--against-commit REV also times the project's code at commit REV (checked out in a git worktree
+under RUNS/.worktrees), with its own defaults, on the same cases in the same run: the code and
+settings of that day, model included (fdfcc1c: the day issue 10 was filed).  Its results differ
+from today's where the model has changed since, so that ratio is printed beside the figures, not
+judged at equal results.
 """
 import argparse
+import json
+import subprocess
 import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from cases import ROOT, rel, run_cases  # noqa: E402
+from cases import PY, ROOT, rel, run_case  # noqa: E402
+
+from ccpj.io import read_run_record  # noqa: E402
 
 BASELINE = ["numerics.timestep_rule=grounded_bound", "numerics.timestep_safety=0.3",
             "numerics.bead_density_scale=1", "numerics.pretension_speed_mm_s=200"]
@@ -25,13 +38,29 @@ def main() -> int:
     ap.add_argument("--resolution", default="default", choices=["fast", "default", "fine"])
     ap.add_argument("--angles", nargs="+", default=["40", "90"])
     ap.add_argument("--runs", type=Path, default=ROOT / "runs" / "speed")
+    ap.add_argument("--against-commit", metavar="REV", help="also time the code of this commit (see above)")
     args = ap.parse_args()
     cases = {}
     for a in args.angles:
         base = [f"bead.cone_angle_deg={a}", f"numerics.resolution={args.resolution}"]
-        cases[f"a{a}_{args.resolution}_before"] = base + BASELINE
-        cases[f"a{a}_{args.resolution}_now"] = base
-    res = run_cases(cases, args.runs, force=True)   # timings: never from the cache
+        cases[f"a{a}_{args.resolution}_before"] = (None, base + BASELINE)
+        cases[f"a{a}_{args.resolution}_now"] = (None, base)
+        if args.against_commit:
+            cases[f"a{a}_{args.resolution}_at_{args.against_commit}"] = (args.against_commit, base)
+    args.runs.mkdir(parents=True, exist_ok=True)
+    t0 = time.time()
+
+    def one(item):
+        name, (rev, over) = item
+        r = run_case(name, over, args.runs, force=True) if rev is None else run_at_commit(rev, name, over, args.runs)
+        print(f"  [{time.time() - t0:6.0f} s] {name}: {r['status']} ({r['wall_s']:.0f} s)"
+              + (f": {r['record'].get('failure')}" if r["status"] != "ok" else ""), flush=True)
+        return r
+    # the commit's cases first: they are the longest
+    order = sorted(cases.items(), key=lambda kv: kv[1][0] is None)
+    with ThreadPoolExecutor(max_workers=2) as pool:     # timings: never from the cache
+        res = {r["name"]: r for r in pool.map(one, order)}
+    res = {name: res[name] for name in cases}
     ok = True
     print(f"\n{'case':<22}{'status':>8}{'wall s':>9}{'steps':>9}{'steps/s':>9}{'dt s':>10}{'E_app':>8}{'eta':>8}")
     for name, r in res.items():
@@ -52,7 +81,44 @@ def main() -> int:
               f"(targets <= {TARGET_S[args.resolution]:g} s and >= 4x: {'met' if good else 'NOT met'}); "
               f"E_app {rel(n['metrics']['apparent_bending_modulus_MPa'], b['metrics']['apparent_bending_modulus_MPa']) * 100:+.2f} %, "
               f"loss factor {n['metrics']['loss_factor'] - b['metrics']['loss_factor']:+.4f}")
+        if args.against_commit:
+            c = res[f"a{a}_{args.resolution}_at_{args.against_commit}"]
+            if c["status"] != "ok":
+                print(f"  {a} deg {args.resolution} at {args.against_commit}: {c['status']} after "
+                      f"{c['record'].get('wall_time_s', float('nan')):.0f} s ({c['record'].get('failure', '')[:120]})")
+                continue
+            tc = c["record"]["wall_time_s"]
+            print(f"  {a} deg {args.resolution}: the code of {args.against_commit} {tc:.0f} s -> now {tn:.0f} s, "
+                  f"{tc / tn:.2f}x faster (its own model: E_app {c['metrics']['apparent_bending_modulus_MPa']:.1f} "
+                  f"against {n['metrics']['apparent_bending_modulus_MPa']:.1f} MPa now, loss factor "
+                  f"{c['metrics']['loss_factor']:.4f} against {n['metrics']['loss_factor']:.4f})")
     return 0 if ok else 1
+
+
+def run_at_commit(rev: str, name: str, overrides: list[str], runs: Path) -> dict:
+    """One case with the project's code at commit rev (a detached git worktree, made once), its own
+    defaults, and today's metrics of its curve."""
+    tree = runs / ".worktrees" / rev
+    if not (tree / "yade_scripts" / "run_test.py").is_file():
+        tree.parent.mkdir(parents=True, exist_ok=True)
+        subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", "--force", str(tree), rev],
+                       check=True, capture_output=True, text=True)
+    out = runs / name
+    cmd = [PY, str(tree / "yade_scripts" / "run_test.py"), "--test", "bending", "--out", str(out)]
+    for o in overrides:
+        cmd += ["--set", o]
+    t = time.time()
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / "log.txt", "w") as log:
+        proc = subprocess.run(cmd, cwd=tree, stdout=log, stderr=subprocess.STDOUT)
+    rec = read_run_record(out)
+    metrics = None
+    if proc.returncode == 0 and rec.get("status") == "ok":
+        subprocess.run([PY, str(ROOT / "postprocess" / "metrics.py"), str(out)], capture_output=True, check=True)
+        metrics = json.loads((out / "metrics.json").read_text())
+    status = rec.get("status", "failed") if proc.returncode in (0, 3) else "failed"
+    return {"name": name, "status": status, "record": rec or {"failure": f"exit {proc.returncode}"},
+            "metrics": metrics, "skipped": False, "wall_s": time.time() - t}
 
 
 if __name__ == "__main__":
