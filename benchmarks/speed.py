@@ -48,11 +48,12 @@ def main() -> int:
         if args.against_commit:
             cases[f"a{a}_{args.resolution}_at_{args.against_commit}"] = (args.against_commit, base)
     args.runs.mkdir(parents=True, exist_ok=True)
+    tree = worktree(args.against_commit, args.runs) if args.against_commit else None
     t0 = time.time()
 
     def one(item):
         name, (rev, over) = item
-        r = run_case(name, over, args.runs, force=True) if rev is None else run_at_commit(rev, name, over, args.runs)
+        r = run_case(name, over, args.runs, force=True) if rev is None else run_at_commit(tree, name, over, args.runs)
         print(f"  [{time.time() - t0:6.0f} s] {name}: {r['status']} ({r['wall_s']:.0f} s)"
               + (f": {r['record'].get('failure')}" if r["status"] != "ok" else ""), flush=True)
         return r
@@ -95,14 +96,21 @@ def main() -> int:
     return 0 if ok else 1
 
 
-def run_at_commit(rev: str, name: str, overrides: list[str], runs: Path) -> dict:
-    """One case with the project's code at commit rev (a detached git worktree, made once), its own
-    defaults, and today's metrics of its curve."""
+def worktree(rev: str, runs: Path) -> Path:
+    """The project's code at commit rev, checked out once in a detached git worktree under runs."""
     tree = runs / ".worktrees" / rev
     if not (tree / "yade_scripts" / "run_test.py").is_file():
         tree.parent.mkdir(parents=True, exist_ok=True)
-        subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", "--force", str(tree), rev],
-                       check=True, capture_output=True, text=True)
+        subprocess.run(["git", "-C", str(ROOT), "worktree", "prune"], check=True)
+        got = subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", "--force", str(tree), rev],
+                             capture_output=True, text=True)
+        if got.returncode != 0:
+            sys.exit(f"speed.py: --against-commit {rev}: git worktree failed: {got.stderr.strip()[-300:]}")
+    return tree
+
+
+def run_at_commit(tree: Path, name: str, overrides: list[str], runs: Path) -> dict:
+    """One case with the code of a worktree (its own defaults), and today's metrics of its curve."""
     out = runs / name
     cmd = [PY, str(tree / "yade_scripts" / "run_test.py"), "--test", "bending", "--out", str(out)]
     for o in overrides:
