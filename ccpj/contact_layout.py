@@ -77,11 +77,10 @@ EDGE_PROBE_MIN_RADIUS = 0.3e-3
 # and 15 % of the joints' normal force; one contact per probe took the fast 40 deg E_app from 431 to 389 MPa).
 # Now each tip probe has one receiving triangle of its own, in the cone's tangent plane where the fillet touches
 # it, and a collision-mask bit of its own that only that triangle shares (yade_scripts/beam_assembly.py): one
-# contact per probe by construction.  A sphere this size spans the bore, so smaller spheres on a shared facet
-# ring cannot do it (0.1 mm ones still touched 2-3 facets at default); and a 0.1 mm sphere on its own triangle
-# reached its geometric overlap limit (half its radius) at 3.2 mm of the fast 40 deg cycle, 5.5 N on the top
-# probe of the base joint.  The ring has the same 12 probes at every resolution (12 mask bits): it sits 0.4 mm
-# from the axis, where their spacing (0.2 mm) hardly matters to a joint's moment.
+# contact per probe by construction.  Smaller spheres on the shared facets do not cure it (0.1 mm ones still
+# touched 2-3 facets at default: near the bore the facets are narrower than a contact's footprint).  The ring
+# has the same 12 probes at every resolution (12 mask bits): it sits 0.4 mm from the axis, where their spacing
+# (0.2 mm) hardly matters to a joint's moment.
 TIP_RING_PROBES = 12
 # m: the tip probes' radius (geometry only).  At one contact per probe the ring sinks as far as a line contact
 # does: 0.150 mm under 16.5 N on the top probe of the base joint at 11 mm of the fast 40 deg cycle at 120 N,
@@ -90,8 +89,8 @@ TIP_RING_PROBES = 12
 TIP_PROBE_MIN_RADIUS = 1.0e-3
 # m: how far a tip probe may slide along the face's generator and around it before its centre leaves its
 # triangle.  A 0.15 mm triangle was left by the fast 40 deg cycle's turning joints (slip drops at 4.7, 9 and
-# 14 mm of travel); around the axis the tangent plane parts from the cone by s^2 / (2 r / cos): 0.1 mm of
-# sliding there would be 12 um, beside overlaps of 3-10 um, so the width stays small.
+# 14 mm of travel); around the axis the tangent plane parts from the cone by at most s^2 / (2 r), r ~ 0.4 mm:
+# 0.1 mm of sliding there would be 12 um, beside overlaps of 3-10 um at rest, so the width stays small.
 TIP_FACET_HALF_LENGTH = 0.6e-3
 TIP_FACET_HALF_WIDTH = 0.1e-3
 SHARP_EDGE_RADIUS = 0.02e-3       # m: a sharp edge (Rp = 0) is a 0.02 mm fillet
@@ -136,7 +135,7 @@ class Probe:
 @dataclass
 class BeadLayout:
     male_facets: np.ndarray     # (n, 3, 3) triangles, bead frame
-    female_facets: np.ndarray   # the female face from the rim to the tip strip (surface probes)
+    female_facets: np.ndarray   # the female face, rim to bore skirt (surface probes; the tip ring has its own)
     tip_facets: np.ndarray      # one triangle per tip probe on the female face at the bore (tip ring only)
     outer_facets: np.ndarray    # top of the outer cylinder (indenter); used on the tip bead
     probes: list

@@ -48,6 +48,8 @@ TIP_BIT0 = 128
 
 def tip_mask(j: int) -> int:
     return TIP_BIT0 << j
+
+
 TINY_MASS = 1e-12      # kg, members of a clump (their inertia is overridden)
 MEMBER_DENSITY = 1e-6  # kg/m3 of probe and guide spheres: they must not weigh in the clump
 CARRIER_RADIUS = 1e-5  # m
