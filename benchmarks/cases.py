@@ -37,15 +37,17 @@ def run_case(name: str, overrides: list[str], runs: Path, force: bool = False) -
             "metrics": row["metrics"] or None, "skipped": row["skipped"], "wall_s": time.time() - t}
 
 
-def run_cases(cases: dict, runs: Path, workers: int = 2, force: bool = False) -> dict:
-    """Every case, ``workers`` at a time; prints one line per case as it ends."""
+def run_cases(cases: dict, runs: Path, workers: int = 2, force: bool = False, runner=None) -> dict:
+    """Every case, ``workers`` at a time, in the dict's order; prints one line per case as it ends.
+    ``runner(name, overrides)`` runs a case another way (speed.py: the code of another commit) and
+    returns what run_case does; None for run_case."""
     runs.mkdir(parents=True, exist_ok=True)
     t0 = time.time()
     results = {}
 
     def one(item):
         name, over = item
-        r = run_case(name, over, runs, force)
+        r = run_case(name, over, runs, force) if runner is None else runner(name, over)
         how = "cached" if r["skipped"] else f"{r['wall_s']:.0f} s"
         print(f"  [{time.time() - t0:6.0f} s] {name}: {r['status']} ({how})"
               + (f": {r['record'].get('failure')}" if r["status"] not in ("ok",) else ""), flush=True)

@@ -20,11 +20,10 @@ import json
 import subprocess
 import sys
 import time
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from cases import PY, ROOT, rel, run_case  # noqa: E402
+from cases import PY, ROOT, rel, run_case, run_cases  # noqa: E402
 
 from ccpj.io import read_run_record  # noqa: E402
 
@@ -40,28 +39,21 @@ def main() -> int:
     ap.add_argument("--runs", type=Path, default=ROOT / "runs" / "speed")
     ap.add_argument("--against-commit", metavar="REV", help="also time the code of this commit (see above)")
     args = ap.parse_args()
-    cases = {}
+    cases, at_commit = {}, {}
     for a in args.angles:
         base = [f"bead.cone_angle_deg={a}", f"numerics.resolution={args.resolution}"]
-        cases[f"a{a}_{args.resolution}_before"] = (None, base + BASELINE)
-        cases[f"a{a}_{args.resolution}_now"] = (None, base)
+        cases[f"a{a}_{args.resolution}_before"] = base + BASELINE
+        cases[f"a{a}_{args.resolution}_now"] = base
         if args.against_commit:
-            cases[f"a{a}_{args.resolution}_at_{args.against_commit}"] = (args.against_commit, base)
+            at_commit[f"a{a}_{args.resolution}_at_{args.against_commit}"] = base
     args.runs.mkdir(parents=True, exist_ok=True)
     tree = worktree(args.against_commit, args.runs) if args.against_commit else None
-    t0 = time.time()
 
-    def one(item):
-        name, (rev, over) = item
-        r = run_case(name, over, args.runs, force=True) if rev is None else run_at_commit(tree, name, over, args.runs)
-        print(f"  [{time.time() - t0:6.0f} s] {name}: {r['status']} ({r['wall_s']:.0f} s)"
-              + (f": {r['record'].get('failure')}" if r["status"] != "ok" else ""), flush=True)
-        return r
-    # the commit's cases first: they are the longest
-    order = sorted(cases.items(), key=lambda kv: kv[1][0] is None)
-    with ThreadPoolExecutor(max_workers=2) as pool:     # timings: never from the cache
-        res = {r["name"]: r for r in pool.map(one, order)}
-    res = {name: res[name] for name in cases}
+    def runner(name, over):
+        return (run_at_commit(tree, name, over, args.runs) if name in at_commit
+                else run_case(name, over, args.runs, force=True))
+    # the commit's cases first (they are the longest); timings: never from the cache
+    res = run_cases({**at_commit, **cases}, args.runs, runner=runner)
     ok = True
     print(f"\n{'case':<22}{'status':>8}{'wall s':>9}{'steps':>9}{'steps/s':>9}{'dt s':>10}{'E_app':>8}{'eta':>8}")
     for name, r in res.items():

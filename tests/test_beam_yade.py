@@ -131,4 +131,3 @@ def test_every_probe_touches_one_facet_at_rest(cli):
     assert hist["male_tip_edge"] == {"1": TIP_RING_PROBES * (out["beads"] - 1)}, hist
     for role, h in hist.items():
         assert set(h) <= {"0", "1"} and h.get("1", 0) > 0, (role, h)
-

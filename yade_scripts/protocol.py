@@ -113,6 +113,7 @@ class Monitor:
         self.weightless = set()              # beads whose weight a fixture carries (axial.py: the tip bead)
         self.influence = InfluenceCache()
         self.joint_of = {pid: w[0] for pid, w in self.beam.probe_where.items()}
+        self.surface_probes = {pid for pid, w in self.beam.probe_where.items() if w[1] == "male_surface"}
 
     def contacts(self) -> dict:
         """Elastic energies and every probe contact, in one pass over the interactions."""
@@ -169,7 +170,7 @@ class Monitor:
                                probe_id=ids, cache=self.influence)
         to_radius = overlap / radius
         floor = self.beam.cfg["numerics"]["overlap_ratio_floor_mm"] * 1e-3
-        surface = np.array([self.beam.probe_where[i][1] == "male_surface" for i in ids])
+        surface = np.array([i in self.surface_probes for i in ids])
         to_hs = np.where(surface & (overlap > floor), overlap / np.maximum(w, 1e-30), 0.0)
         k_hs, k_r = int(np.argmax(to_hs)), int(np.argmax(to_radius))
         out.update({"max_overlap_to_half_space": float(to_hs[k_hs]), "max_overlap_to_probe_radius": float(to_radius[k_r]),

@@ -33,8 +33,7 @@ for i in O.interactions:
         for pid in (i.id1, i.id2):
             if pid in where:
                 count[pid] += 1
-hist: dict = {}
+hist: dict = collections.defaultdict(collections.Counter)
 for pid, (_, role, _) in where.items():
-    h = hist.setdefault(role, {})
-    h[str(count.get(pid, 0))] = h.get(str(count.get(pid, 0)), 0) + 1
+    hist[role][str(count[pid])] += 1
 print(json.dumps({"beads": len(beam.bead_ids), "contacts_per_probe": hist}))
