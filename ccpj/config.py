@@ -390,7 +390,10 @@ def to_toml(cfg: dict) -> str:
 # 4: bore guide rings of 12 overlapping spheres instead of 6 with gaps (ccpj/contact_layout.py GUIDES_PER_RING).
 # 5: the male-tip ring: 12 probes, each on a receiving triangle and mask bit of its own (ccpj/contact_layout.py
 #    TIP_RING_PROBES), instead of 1-2 per facet segment that touched 2-7 of the female face's narrow facets at once.
-MODEL_VERSION = 5
+# 6: the male-surface probes at least 0.2 mm (ccpj/contact_layout.py SURFACE_PROBE_MIN_RADIUS): bands near the
+#    bore cut into fewer, wider segments, a band at least 1.6 mm long, instead of 0.10-0.11 mm spheres on the
+#    inner band's thin triangles that stopped the 40 deg cycles at 120 N at default and fine resolution.
+MODEL_VERSION = 6
 
 
 def config_hash(cfg: dict) -> str:

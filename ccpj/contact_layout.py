@@ -94,7 +94,20 @@ TIP_PROBE_MIN_RADIUS = 1.0e-3
 TIP_FACET_HALF_LENGTH = 0.6e-3
 TIP_FACET_HALF_WIDTH = 0.1e-3
 SHARP_EDGE_RADIUS = 0.02e-3       # m: a sharp edge (Rp = 0) is a 0.02 mm fillet
-SURFACE_PROBE_MIN_RADIUS = 0.1e-3  # m, for the same reason (near the bore the band triangles are small)
+# m: the smallest male-surface probe.  A probe is half the inradius of its receiving triangle (so that its
+# footprint stays on that triangle and it has one contact, test_beam_yade.py counts them), and the acceptance
+# stops a run when it overlaps more than half its radius.  Near the bore a 40 deg joint at 120 N sinks its
+# surface probes up to 0.078 mm (default resolution, the top of the base joint at 10.5 mm of travel, with the
+# radius limit lifted: 0.69 of a 0.113 mm sphere; the half-space approach there agrees, ratio 0.94-1.13), so
+# until model version 6 the default and fine 40 deg cycles at 120 N stopped at 5.5 and 4.5 mm, where the
+# thin triangles at the bore end of the inner band (0.23 and 0.20 mm inradius) allowed 0.113 and 0.100 mm
+# spheres.  Now every band has as many segments as the resolution asks for, or fewer, so that its triangles'
+# inradius is at least twice this (_band_segments): 0.2 mm spheres take 0.1 mm of overlap.
+SURFACE_PROBE_MIN_RADIUS = 0.2e-3
+# A band's thin triangles have an inradius below half the band's length; for seats 2 SURFACE_PROBE_MIN_RADIUS
+# from every edge with segments about as wide as they are long, a band is at least 8 of these radii long
+# (1.6 mm): the fine 90 deg face (3.8 mm between its edge strips) has 2 bands, not 3.
+MIN_BAND_LENGTH_PER_RADIUS = 8
 GUIDE_RADIUS = 0.15e-3            # m
 # 12 guides: neighbours overlap (chord 0.28 mm < 0.30 mm), so the ring's inner envelope lies between the bore
 # (0.39 mm) and 0.47 mm and the string can only leave by sinking into a guide.  With 6 (gaps of 0.24 mm) the
@@ -260,6 +273,57 @@ def _tangent_triangle(point, u, phi: float, half_length: float, half_width: floa
                      centre - 3 * half_length * along])
 
 
+def grid_phase(n: int) -> float:
+    """Azimuth of the first radial facet edge of an n-segment ring: the top (phi = 90 deg, where the
+    indenter and the pivot of a bent beam act) falls a quarter segment off a radial edge."""
+    return math.pi / 2 - 2 * math.pi / n * 0.25
+
+
+def _band_probes(p0, p1, ends, n: int):
+    """The receiving facets of the band p0-p1 of a conical face cut into n segments (its quads between
+    ends, two points on the band's line at or beyond p0 and p1, split on one diagonal) and its probe seats: the
+    incentre of each of the band's triangles, with that triangle's area and its clearance (the smaller of
+    its inradius and the distance to the nearest edge of the facet it lies on) and unit normal."""
+    phase = grid_phase(n)
+    facets = np.array(_strip_triangles(*ends, n, phase))
+    seats = []
+    for k, tri in enumerate(np.array(_strip_triangles(p0, p1, n, phase))):
+        centre, area, inradius = _incentre(tri)
+        segment = facets[2 * (k // 2):2 * (k // 2) + 2]           # the band's quad k // 2 lies on these two
+        normal = np.cross(tri[1] - tri[0], tri[2] - tri[0])
+        seats.append((centre, area, min(inradius, _edge_clearance(centre, segment)), normal / np.linalg.norm(normal)))
+    return facets, seats
+
+
+def _segment_clearance(p0, p1, ends, n: int) -> float:
+    """The smallest clearance of a band's probe seats (_band_probes): its segments are alike, the first
+    one tells."""
+    phase = grid_phase(n)
+    facets = np.array(_strip_triangles(*ends, n, phase)[:2])
+    return min(min(_incentre(np.array(t))[2], _edge_clearance(_incentre(np.array(t))[0], facets))
+               for t in _strip_triangles(p0, p1, n, phase)[:2])
+
+
+def _band_segments(p0, p1, ends, n_az: int, min_clearance: float) -> int:
+    """The most segments, at most n_az (at least 3), for which every probe seat of the band p0-p1 has at
+    least min_clearance (_band_probes), or those that give the most clearance when none does.  The thin triangle of a segment, its base on the band's inner chord
+    2 r sin(pi / n), sets it: near the bore a band is cut into fewer, wider segments than further out."""
+    best = (0.0, 3)
+    for n in range(n_az, 2, -1):
+        clearance = _segment_clearance(p0, p1, ends, n)
+        if clearance >= min_clearance:
+            return n
+        best = max(best, (clearance, n))
+    return best[1]          # a band too short for min_clearance: the segments that come closest
+
+
+def _edge_clearance(point: np.ndarray, facets) -> float:
+    """Distance from a point on a facet to the nearest edge of the facet it lies on."""
+    tri = min(facets, key=lambda t: _point_triangle(point, t)[0])
+    return min(float(np.linalg.norm(np.cross(b - a, point - a)) / np.linalg.norm(b - a))
+               for a, b in ((tri[0], tri[1]), (tri[1], tri[2]), (tri[2], tri[0])))
+
+
 def _incentre(tri: np.ndarray):
     """(incentre, area, inradius) of a triangle."""
     a = np.linalg.norm(tri[1] - tri[2])
@@ -324,9 +388,7 @@ def bead_layout(geom: BeadGeometry, E: float, nu: float, string_radius: float,
     layer = contact_layer_thickness(geom)
     k_area = Ep / layer                              # N/m per m^2 of interface
     n_az = res.azimuthal
-    # Phase of the facet grid: the top (phi = 90 deg, where the indenter and the
-    # pivot of a bent beam act) falls a quarter segment off a radial facet edge.
-    phase = math.pi / 2 - 2 * math.pi / n_az * 0.25
+    phase = grid_phase(n_az)
 
     # the bead's own edges (a sharp one is a SHARP_EDGE_RADIUS fillet) set the faces' extent and where the
     # edge rings touch; the edge-probe spheres may be larger (geometry of the contact only) and are
@@ -347,7 +409,10 @@ def bead_layout(geom: BeadGeometry, E: float, nu: float, string_radius: float,
     # surface probes the interior bands (see edge_strip_width)
     straight = float(np.linalg.norm(f1 - f0))
     strip = min(edge_strip_width(layer, geom.edge_radius), MAX_EDGE_STRIP_FRACTION * straight)
-    band_pts_female = [f0 + uF * s for s in np.linspace(strip, straight - strip, res.bands + 1)]
+    # as many bands as the resolution asks for, each at least MIN_BAND_LENGTH_PER_RADIUS probe radii long
+    n_bands = int(np.clip((straight - 2 * strip) // (MIN_BAND_LENGTH_PER_RADIUS * SURFACE_PROBE_MIN_RADIUS),
+                          1, res.bands))
+    band_pts_female = [f0 + uF * s for s in np.linspace(strip, straight - strip, n_bands + 1)]
     # receiving skirts: each face's facets run on past the edge its mating edge ring presses near, so that
     # the ring stays on the face as a joint turns.  Ending at the bead's edge, as until issue 10 (model
     # version 2), the facet ring is a polygon inscribed in that edge: a rim probe seated on it sat on the
@@ -358,29 +423,45 @@ def bead_layout(geom: BeadGeometry, E: float, nu: float, string_radius: float,
     m1_skirt = m1 + uM * max(0.0, ((geom.outer_radius + r_edge) / math.cos(math.pi / n_az) - m1[1]) / uM[1])
     reach = min(r_edge, f1[1] - 0.5 * geom.inner_radius)        # inwards, short of the axis
     f1_skirt = f1 + uF * max(0.0, reach / -uF[1])
-    female_facets = np.array(_strip_triangles(f0, f1_skirt, n_az, phase))
+    # the interior bands, each cut into as many segments as the resolution asks for or fewer, so that each
+    # probe seat is at least 2 SURFACE_PROBE_MIN_RADIUS from its facet's edges (_band_segments); each band is
+    # a ring of facets of its own, and two more rings with the segments of the band next to them run on to
+    # the face's rim end and to the skirt at the bore.  (A band's quads run on to either end would be split
+    # on a diagonal that passes close to its probe seats: the outer band would get fewer segments.)
+    bands = []                                      # (facets, seats) of each band
+    for b in range(n_bands):
+        p0, p1 = band_pts_female[b], band_pts_female[b + 1]
+        n = _band_segments(p0, p1, (p0, p1), n_az, 2 * SURFACE_PROBE_MIN_RADIUS)
+        bands.append(_band_probes(p0, p1, (p0, p1), n))
+    n_outer, n_inner = len(bands[0][0]) // 2, len(bands[-1][0]) // 2
+    female_facets = np.concatenate(
+        [np.array(_strip_triangles(f0, band_pts_female[0], n_outer, grid_phase(n_outer)))]
+        + [f for f, _ in bands]
+        + [np.array(_strip_triangles(band_pts_female[-1], f1_skirt, n_inner, grid_phase(n_inner)))])
     male_facets = np.array(_strip_triangles(m0, m1_skirt, n_az, phase))
 
     # outward normal of the male face in the (x, r) plane (points into the next bead's cavity)
     # (uM rotated by -90 deg: +x and +r components, away from the bead's material)
     n_male = np.array([uM[1], -uM[0]])
     # probe radius: only geometry (stiffness is set per probe); small against a band
-    r_surf = float(np.clip(0.25 * (straight - 2 * strip) / res.bands, SURFACE_PROBE_MIN_RADIUS, 0.5e-3))
+    r_surf = min(0.25 * (straight - 2 * strip) / n_bands, 0.5e-3)
 
     probes: list[Probe] = []
     # male-surface probes: incentres of the next bead's female triangles (shifted by L
     # into this bead's frame), moved a probe radius inside this bead along the male normal
     n3 = lambda phi: np.array([n_male[0], n_male[1] * math.cos(phi), n_male[1] * math.sin(phi)])  # noqa: E731
-    for b in range(res.bands):
-        p0, p1 = band_pts_female[b], band_pts_female[b + 1]
-        for tri in _strip_triangles(p0, p1, n_az, phase):
-            tri = np.array(tri) + np.array([L, 0, 0])
-            centre, area, inradius = _incentre(tri)
-            phi = math.atan2(centre[2], centre[1])
-            # small against its triangle: a probe in the concave cavity must not
-            # reach the neighbouring facets
-            r_p = float(np.clip(0.5 * inradius, SURFACE_PROBE_MIN_RADIUS, r_surf))
-            probes.append(Probe(centre - r_p * n3(phi), r_p, k_area * area, "male_surface", n3(phi)))
+    for b, (_, seats) in enumerate(bands):
+        # the band's exact conical area shared in proportion to its triangles' (inscribed, up to 2 % short)
+        area_scale = _conical_strip_area(band_pts_female[b], band_pts_female[b + 1]) / sum(s[1] for s in seats)
+        for centre, area, clearance, normal in seats:
+            # half its clearance: its footprint stays on its facet (one contact) while it sinks by up to half
+            # its radius and slides by about that much
+            r_p = min(0.5 * clearance, r_surf)
+            centre = centre + np.array([L, 0, 0])
+            # seated on the facet's own plane (the face's normal at the seat's azimuth is tilted from it by up
+            # to half a segment: a probe a radius along it would start sunk by r (1 - cos) into its facet)
+            normal = normal if normal @ n3(math.atan2(centre[2], centre[1])) > 0 else -normal
+            probes.append(Probe(centre - r_p * normal, r_p, k_area * area * area_scale, "male_surface", normal))
     # edge rings: male tip (C) takes the strip next to the cavity bottom, female rim (A)
     # the strip next to the rim; each ring's springs share the exact strip area
     strip_tip = _conical_strip_area(band_pts_female[-1], f1)

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from ccpj.bead_geometry import BeadGeometry
-from ccpj.contact_layout import (TIP_PROBE_MIN_RADIUS, TIP_RING_PROBES, bead_layout, contact_layer_thickness,
-                                 plane_strain_modulus, _conical_strip_area)
+from ccpj.contact_layout import (SURFACE_PROBE_MIN_RADIUS, TIP_PROBE_MIN_RADIUS, TIP_RING_PROBES, bead_layout,
+                                 contact_layer_thickness, plane_strain_modulus, _conical_strip_area)
 
 E, NU, RS = 0.571e9, 0.4, 0.275e-3
 
@@ -26,8 +26,8 @@ def test_springs_tile_the_face_once(angle):
     t_obtuse = g.edge_radius / math.tan((math.pi - g.cone_angle) / 2)
     area = _conical_strip_area(A + u * t_acute, B - u * t_obtuse)
     k_expected = plane_strain_modulus(E, NU) * area / contact_layer_thickness(g)
-    # facets are inscribed chords: their area falls short of the cone's by < 1 %
-    assert sum(p.kn for p in lay.probes) == pytest.approx(k_expected, rel=0.01)
+    # each ring and band shares its exact conical area (its facets, inscribed chords, fall short by up to 2 %)
+    assert sum(p.kn for p in lay.probes) == pytest.approx(k_expected, rel=1e-9)
 
 
 def test_stiffness_scales_with_modulus_not_with_probe_radius():
@@ -77,6 +77,38 @@ def test_each_tip_probe_sits_in_the_middle_of_its_own_triangle(angle, rp, res):
             for sw in (-1, 1):
                 q = foot + 0.999 * (sa * TIP_FACET_HALF_LENGTH * along + sw * TIP_FACET_HALF_WIDTH * around)
                 assert _point_triangle(q, tri + shift)[0] < 1e-12
+
+
+@pytest.mark.parametrize("res", ["fast", "default", "fine"])
+@pytest.mark.parametrize("angle,rp", [(30, 0.0), (40, 0.05), (40, 1.2), (60, 0.3), (90, 0.05), (90, 0.6)])
+def test_each_surface_probe_sits_two_radii_inside_its_facet(angle, rp, res):
+    """A male-surface probe touches the female facet under it a radius from its plane, with the foot of its
+    centre at least two radii from that facet's edges: sunk by half its radius (the acceptance limit) its
+    footprint (0.87 radius) stays on that facet with more than a radius to slide, so it has one contact."""
+    from ccpj.contact_layout import _edge_clearance, _point_triangle
+    g = BeadGeometry.from_mm(15, 15, 0.78, angle, rp)
+    lay = bead_layout(g, E, NU, RS, res)
+    facets = lay.female_facets + np.array([g.length, 0.0, 0.0])
+    surface = [p for p in lay.probes if p.role == "male_surface"]
+    assert surface
+    for p in surface:
+        dist, d, n, foot = min((_point_triangle(p.center, t) for t in facets), key=lambda x: x[0])
+        assert dist == pytest.approx(p.radius, abs=1e-9)
+        assert _edge_clearance(foot, facets) >= 2 * p.radius * (1 - 1e-9)
+
+
+@pytest.mark.parametrize("res", ["fast", "default", "fine"])
+@pytest.mark.parametrize("angle", [40, 90])
+def test_surface_probes_are_large_enough_for_the_overlap_near_the_bore(angle, res):
+    """The seed's beads at every resolution: every male-surface probe is at least SURFACE_PROBE_MIN_RADIUS
+    (0.2 mm; it takes 0.1 mm of overlap within the acceptance), the bands near the bore being cut into
+    fewer, wider segments.  Until model version 6 the inner band's probes were 0.10-0.11 mm spheres on thin
+    triangles (1.3-1.7 radii from a facet edge), and the 40 deg cycles at 120 N sank one past half its radius
+    at default (5.5 mm) and fine (4.5 mm) resolution: 0.078 mm, measured with the limit lifted.  (A face too
+    short between its edge strips, 90 deg with 0.6 mm edges, gets 0.185 mm ones.)"""
+    lay = _layout(angle, res=res)
+    radii = [p.radius for p in lay.probes if p.role == "male_surface"]
+    assert min(radii) >= SURFACE_PROBE_MIN_RADIUS
 
 
 @pytest.mark.parametrize("res", ["fast", "default"])

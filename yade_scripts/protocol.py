@@ -92,6 +92,7 @@ class Sample:
     damping_dissipation_J: float
     string_dissipation_J: float = 0.0
     indenter_work_J: float = 0.0
+    probes_on_two_facets: int = 0      # probes with more than one contact (each is built to have one)
 
 
 @dataclass
@@ -159,7 +160,7 @@ class Monitor:
         base joint; until version 4 it touched 2-4 facets per probe and stayed below.)"""
         rows = c["probes"]
         out = {"max_overlap_to_half_space": 0.0, "max_overlap_to_probe_radius": 0.0,
-               "worst_half_space": None, "worst_radius": None}
+               "worst_half_space": None, "worst_radius": None, "probes_on_two_facets": 0}
         if not len(rows):
             return out
         m = merge_probe_contacts(rows[:, 0], rows[:, 1], rows[:, 2], rows[:, 3], rows[:, 4:7])
@@ -173,7 +174,8 @@ class Monitor:
         surface = np.array([i in self.surface_probes for i in ids])
         to_hs = np.where(surface & (overlap > floor), overlap / np.maximum(w, 1e-30), 0.0)
         k_hs, k_r = int(np.argmax(to_hs)), int(np.argmax(to_radius))
-        out.update({"max_overlap_to_half_space": float(to_hs[k_hs]), "max_overlap_to_probe_radius": float(to_radius[k_r]),
+        out.update({"probes_on_two_facets": int(np.sum(np.bincount(np.unique(rows[:, 0], return_inverse=True)[1]) > 1)),
+                    "max_overlap_to_half_space": float(to_hs[k_hs]), "max_overlap_to_probe_radius": float(to_radius[k_r]),
                     "worst_half_space": (int(ids[k_hs]), overlap[k_hs], w[k_hs], force[k_hs]),
                     "worst_radius": (int(ids[k_r]), overlap[k_r], radius[k_r], force[k_r])})
         return out
@@ -415,6 +417,7 @@ class BeamTest:
             friction_dissipation_J=float(en["plastDissip"]) if "plastDissip" in en.keys() else 0.0,
             damping_dissipation_J=float(en["nonviscDamp"]) if "nonviscDamp" in en.keys() else 0.0,
             string_dissipation_J=(self.string.dissipated_energy() - base["string_dissipation"]) if self.string else 0.0,
+            probes_on_two_facets=acc["probes_on_two_facets"],
         )
         if self.samples:
             p = self.samples[-1]
