@@ -11,7 +11,9 @@ samples), so the ratio is the numerics' alone; targets: default cycle <= 5 min a
 
 --against-commit REV also times the project's code at commit REV (checked out in a git worktree
 under RUNS/.worktrees), with its own defaults, on the same cases in the same run: the code and
-settings of that day, model included (fdfcc1c: the day issue 10 was filed).  Its results differ
+settings of that day, model included (fdfcc1c: the day issue 10 was filed); --commit-set KEY=VALUE
+changes a setting of those runs only (fdfcc1c's default cycles stop on its 0.05 mm overlap rule;
+issue 10 ran it with numerics.max_probe_overlap_mm=0.15).  Its results differ
 from today's where the model has changed since, so that ratio is printed beside the figures, not
 judged at equal results.
 """
@@ -38,6 +40,9 @@ def main() -> int:
     ap.add_argument("--angles", nargs="+", default=["40", "90"])
     ap.add_argument("--runs", type=Path, default=ROOT / "runs" / "speed")
     ap.add_argument("--against-commit", metavar="REV", help="also time the code of this commit (see above)")
+    ap.add_argument("--commit-set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a configuration override for the commit's runs only (repeatable), e.g. "
+                         "numerics.max_probe_overlap_mm=0.15, the workaround issue 10 used on fdfcc1c")
     args = ap.parse_args()
     cases, at_commit = {}, {}
     for a in args.angles:
@@ -45,7 +50,7 @@ def main() -> int:
         cases[f"a{a}_{args.resolution}_before"] = base + BASELINE
         cases[f"a{a}_{args.resolution}_now"] = base
         if args.against_commit:
-            at_commit[f"a{a}_{args.resolution}_at_{args.against_commit}"] = base
+            at_commit[f"a{a}_{args.resolution}_at_{args.against_commit}"] = base + args.commit_set
     args.runs.mkdir(parents=True, exist_ok=True)
     tree = worktree(args.against_commit, args.runs) if args.against_commit else None
 
@@ -78,7 +83,7 @@ def main() -> int:
             c = res[f"a{a}_{args.resolution}_at_{args.against_commit}"]
             if c["status"] != "ok":
                 print(f"  {a} deg {args.resolution} at {args.against_commit}: {c['status']} after "
-                      f"{c['record'].get('wall_time_s', float('nan')):.0f} s ({c['record'].get('failure', '')[:120]})")
+                      f"{c['wall_s']:.0f} s ({c['record'].get('failure', '')[:160]})")
                 continue
             tc = c["record"]["wall_time_s"]
             print(f"  {a} deg {args.resolution}: the code of {args.against_commit} {tc:.0f} s -> now {tn:.0f} s, "

@@ -279,42 +279,30 @@ def grid_phase(n: int) -> float:
     return math.pi / 2 - 2 * math.pi / n * 0.25
 
 
-def _band_probes(p0, p1, ends, n: int):
-    """The receiving facets of the band p0-p1 of a conical face cut into n segments (its quads between
-    ends, two points on the band's line at or beyond p0 and p1, split on one diagonal) and its probe seats: the
-    incentre of each of the band's triangles, with that triangle's area and its clearance (the smaller of
-    its inradius and the distance to the nearest edge of the facet it lies on) and unit normal."""
-    phase = grid_phase(n)
-    facets = np.array(_strip_triangles(*ends, n, phase))
+def _band_probes(p0, p1, n: int):
+    """The receiving facets of the band p0-p1 of a conical face cut into n segments (each quad split on one
+    diagonal) and its probe seats, one at the incentre of each facet: (point, area, inradius, unit normal)."""
+    facets = np.array(_strip_triangles(p0, p1, n, grid_phase(n)))
     seats = []
-    for k, tri in enumerate(np.array(_strip_triangles(p0, p1, n, phase))):
+    for tri in facets:
         centre, area, inradius = _incentre(tri)
-        segment = facets[2 * (k // 2):2 * (k // 2) + 2]           # the band's quad k // 2 lies on these two
         normal = np.cross(tri[1] - tri[0], tri[2] - tri[0])
-        seats.append((centre, area, min(inradius, _edge_clearance(centre, segment)), normal / np.linalg.norm(normal)))
+        seats.append((centre, area, inradius, normal / np.linalg.norm(normal)))
     return facets, seats
 
 
-def _segment_clearance(p0, p1, ends, n: int) -> float:
-    """The smallest clearance of a band's probe seats (_band_probes): its segments are alike, the first
-    one tells."""
-    phase = grid_phase(n)
-    facets = np.array(_strip_triangles(*ends, n, phase)[:2])
-    return min(min(_incentre(np.array(t))[2], _edge_clearance(_incentre(np.array(t))[0], facets))
-               for t in _strip_triangles(p0, p1, n, phase)[:2])
-
-
-def _band_segments(p0, p1, ends, n_az: int, min_clearance: float) -> int:
-    """The most segments, at most n_az (at least 3), for which every probe seat of the band p0-p1 has at
-    least min_clearance (_band_probes), or those that give the most clearance when none does.  The thin triangle of a segment, its base on the band's inner chord
-    2 r sin(pi / n), sets it: near the bore a band is cut into fewer, wider segments than further out."""
+def _band_segments(p0, p1, n_az: int, min_inradius: float) -> int:
+    """The most segments, at most n_az (at least 3), whose facets on the band p0-p1 all have an inradius of
+    at least min_inradius, or those that come closest when none does.  The thin triangle of a segment, its
+    base on the band's inner chord 2 r sin(pi / n), sets it: near the bore a band is cut into fewer, wider
+    segments than further out.  (Every segment is alike: the first one's two triangles tell.)"""
     best = (0.0, 3)
     for n in range(n_az, 2, -1):
-        clearance = _segment_clearance(p0, p1, ends, n)
-        if clearance >= min_clearance:
+        inradius = min(_incentre(np.array(t))[2] for t in _strip_triangles(p0, p1, n, 0.0)[:2])
+        if inradius >= min_inradius:
             return n
-        best = max(best, (clearance, n))
-    return best[1]          # a band too short for min_clearance: the segments that come closest
+        best = max(best, (inradius, n))
+    return best[1]
 
 
 def _edge_clearance(point: np.ndarray, facets) -> float:
@@ -424,15 +412,15 @@ def bead_layout(geom: BeadGeometry, E: float, nu: float, string_radius: float,
     reach = min(r_edge, f1[1] - 0.5 * geom.inner_radius)        # inwards, short of the axis
     f1_skirt = f1 + uF * max(0.0, reach / -uF[1])
     # the interior bands, each cut into as many segments as the resolution asks for or fewer, so that each
-    # probe seat is at least 2 SURFACE_PROBE_MIN_RADIUS from its facet's edges (_band_segments); each band is
-    # a ring of facets of its own, and two more rings with the segments of the band next to them run on to
-    # the face's rim end and to the skirt at the bore.  (A band's quads run on to either end would be split
-    # on a diagonal that passes close to its probe seats: the outer band would get fewer segments.)
+    # probe seat (the incentre of its facet) is at least 2 SURFACE_PROBE_MIN_RADIUS from the facet's edges;
+    # each band is a ring of facets of its own, and two more rings with the segments of the band next to
+    # them run on to the face's rim end and to the skirt at the bore.  (Until model version 6 the facets ran
+    # from the rim to the bore in one ring of slivers, whose diagonals passed as close as 0.84 inradii to the
+    # seats of the inner band.)
     bands = []                                      # (facets, seats) of each band
     for b in range(n_bands):
         p0, p1 = band_pts_female[b], band_pts_female[b + 1]
-        n = _band_segments(p0, p1, (p0, p1), n_az, 2 * SURFACE_PROBE_MIN_RADIUS)
-        bands.append(_band_probes(p0, p1, (p0, p1), n))
+        bands.append(_band_probes(p0, p1, _band_segments(p0, p1, n_az, 2 * SURFACE_PROBE_MIN_RADIUS)))
     n_outer, n_inner = len(bands[0][0]) // 2, len(bands[-1][0]) // 2
     female_facets = np.concatenate(
         [np.array(_strip_triangles(f0, band_pts_female[0], n_outer, grid_phase(n_outer)))]
@@ -453,10 +441,10 @@ def bead_layout(geom: BeadGeometry, E: float, nu: float, string_radius: float,
     for b, (_, seats) in enumerate(bands):
         # the band's exact conical area shared in proportion to its triangles' (inscribed, up to 2 % short)
         area_scale = _conical_strip_area(band_pts_female[b], band_pts_female[b + 1]) / sum(s[1] for s in seats)
-        for centre, area, clearance, normal in seats:
-            # half its clearance: its footprint stays on its facet (one contact) while it sinks by up to half
-            # its radius and slides by about that much
-            r_p = min(0.5 * clearance, r_surf)
+        for centre, area, inradius, normal in seats:
+            # half its facet's inradius: its footprint stays on that facet (one contact) while it sinks by up
+            # to half its radius and slides by more than its radius
+            r_p = min(0.5 * inradius, r_surf)
             centre = centre + np.array([L, 0, 0])
             # seated on the facet's own plane (the face's normal at the seat's azimuth is tilted from it by up
             # to half a segment: a probe a radius along it would start sunk by r (1 - cos) into its facet)
