@@ -10,7 +10,9 @@ YADE has no facet-facet contact, so a bead carries two kinds of members
   - male-surface probes, one at the incentre of every triangle of the next
     bead's female facets (so a probe starts as far as it can from a facet edge,
     where a sphere would touch two triangles and feel double force), a probe
-    radius below the male face;
+    radius below the male face; each band of the face is cut into as many
+    segments as the resolution asks for or fewer, so that every probe is at
+    least SURFACE_PROBE_MIN_RADIUS and two radii inside its facet;
   - male-tip edge probes, a ring of TIP_RING_PROBES at the acute male tip edge
     (corner C, at the bore), radius max(Rp, TIP_PROBE_MIN_RADIUS), each
     touching the next bead's female face where the fillet does, on a receiving
@@ -124,8 +126,8 @@ INDENTER_REFERENCE_FORCE = 1.0      # N, where the Hertz stiffness is linearised
 
 @dataclass(frozen=True)
 class Resolution:
-    azimuthal: int          # facet segments around the bead
-    bands: int              # interior radial bands of each conical face
+    azimuthal: int          # facet segments around the bead (a surface band near the bore has fewer)
+    bands: int              # interior radial bands of each conical face (fewer on a face too short for them)
     edge_probes_per_segment: int
 
 
