@@ -366,19 +366,21 @@ def validate(cfg: dict) -> dict:
 # --------------------------------------------------------------------------
 
 def to_toml(cfg: dict) -> str:
-    """The resolved configuration as TOML (saved next to every result)."""
+    """The resolved configuration as TOML (saved next to every result).  A key this schema does not know
+    (the record of a run made by an older version: postprocess/report.py shows every run's) is written as a
+    comment."""
     lines = ["# resolved CCPJ configuration (every key, defaults included)"]
     for section in cfg:
         lines.append(f"\n[{section}]")
         for name, v in cfg[section].items():
-            p = PARAMS[f"{section}.{name}"]
+            p = PARAMS.get(f"{section}.{name}")
             if isinstance(v, bool):
                 text = "true" if v else "false"
             elif isinstance(v, str):
                 text = json.dumps(v)
             else:
                 text = repr(v)
-            lines.append(f"{name} = {text}  # {p.unit}")
+            lines.append(f"{name} = {text}  # {p.unit}" if p else f"# {name} = {text}  (not in this version's schema)")
     return "\n".join(lines) + "\n"
 
 

@@ -46,6 +46,17 @@ def test_resolved_config_round_trips_through_toml():
     assert C.config_hash(again) == C.config_hash(cfg)
 
 
+def test_an_older_runs_configuration_still_prints():
+    """A run.json of an older version holds keys this schema retired (numerics.damping until issue 10): the
+    report shows every run's configuration, so to_toml writes such a key as a comment instead of failing
+    (it did, on runs/ folders kept from before)."""
+    cfg = C.load()
+    cfg["numerics"]["damping"] = 0.02
+    text = C.to_toml(cfg)
+    assert "# damping = 0.02  (not in this version's schema)" in text
+    assert "damping" not in tomllib.loads(text)["numerics"]
+
+
 @pytest.mark.parametrize("override, names", [
     ("bead.cone_angle_deg=0", "bead.cone_angle_deg"),
     ("bead.cone_angle_deg=95", "bead.cone_angle_deg"),
