@@ -188,6 +188,8 @@ def summary(runs) -> pd.DataFrame:
                "cone_angle_deg": cfg.get("bead", {}).get("cone_angle_deg"),
                "pretension_N": cfg.get("test", {}).get("pretension_N"),
                "resolution": cfg.get("numerics", {}).get("resolution"),
+               # a runs folder kept across versions mixes models (ccpj/config.py MODEL_VERSION)
+               "model_version": rec.get("model_version"),
                "wall_time_s": rec.get("wall_time_s"), "steps": rec.get("steps")}
         for k in ("apparent_bending_modulus_MPa", "loss_factor", "W_D_J", "W_S_J", "peak_force_N",
                   "residual_displacement_mm", "friction_dissipation_J", "tension_change_N"):
