@@ -87,7 +87,9 @@ def main(argv=None) -> int:
                      "named_effect": res["named_effect"] or "", "calibrated": f"{key} = {p['value']:.4g}" if key else "",
                      "best_candidate": res.get("best_candidate", ""),
                      "gap_norm_before": res["gap_norm_before"], "gap_norm_after": res["gap_norm_after"],
-                     "shrink": res["shrink"], "reason": res["reason"], "wall_s": time.time() - t0})
+                     "shrink": res["shrink"], "reason": res["reason"], "wall_s": time.time() - t0,
+                     # rows of earlier invocations stay (merged_rows): say which model made each
+                     "model_version": C.MODEL_VERSION})
         write_csv(out / "study.csv", merged_rows(out / "study.csv", rows, cases))
     print(pd.DataFrame(rows).drop(columns=["reason"]).to_string(index=False))
     return 0
