@@ -201,3 +201,14 @@ def test_two_point_friction_raises_the_breaking_force_and_keeps_the_balance():
     # friction at both contacts, at most mu times the normal force
     assert (j["friction_N"] <= 0.1 * j["N_bottom_N"] * (1 + 1e-9)).all() and (j["friction_N"] > 0).all()
     assert (j["top_friction_N"] <= 0.1 * j["N_top_N"] * (1 + 1e-9)).all()
+
+
+def test_two_point_friction_above_45_deg():
+    # the frictional two-point margin is followed linearly from a load at which a face force of a
+    # steep joint has turned negative; until 17 Dec 2026 opening_force raised a KeyError there
+    plain = RigidBeadBeam(RigidBeadParams(cone_angle_deg=60)).opening_force()[0]
+    res = solve_beam(RigidBeadParams(cone_angle_deg=60, two_point_friction=True, max_deflection_mm=0.5))
+    assert math.isfinite(res.breaking_force_N) and res.breaking_force_N >= plain
+    c = pd.DataFrame(res.curve)
+    assert c["max_bead_force_residual_N"].max() < FORCE_TOL_N
+    assert c["max_bead_moment_residual_Nm"].max() < MOMENT_TOL_NM

@@ -173,12 +173,15 @@ class RigidBeadBeam:
             info = {"N_top_N": Nt, "N_bottom_N": Nb, "friction_N": 0.0, "shift_mm": delta * 1e3,
                     "x_top": xt, "x_bottom": xb}
             viol = None
+            if self.frictional_two_point:
+                # friction on the faces holds the joint beyond the frictionless face-end limit: it opens
+                # when the two-point mechanism, friction against its slip, can move (margin < 0).  Kept
+                # at every load, also where a face force is negative: opening_force() follows the margin
+                # linearly from a load at which a face force may already have turned
+                info["two_point_margin"] = self._two_point_margin(pose, j, req)
             if min(Nt, Nb) < 0:
                 viol = (-min(Nt, Nb) / self.force_scale, "a face force turned negative")
             elif self.frictional_two_point:
-                # friction on the faces holds the joint beyond the frictionless face-end limit: it opens
-                # when the two-point mechanism, friction against its slip, can move (margin < 0)
-                info["two_point_margin"] = self._two_point_margin(pose, j, req)
                 if info["two_point_margin"] < 0:
                     viol = (-info["two_point_margin"], "the frictional two-point mechanism can move")
             elif over > 0:
