@@ -39,8 +39,12 @@ class BeadGeometry:
     # ---------------------------------------------------------------- build
     @classmethod
     def from_config(cls, cfg: dict) -> "BeadGeometry":
-        s = si(cfg)
-        return cls(s["bead_length"], s["outer_radius"], s["inner_radius"], s["cone_angle"], s["edge_radius"])
+        return cls.from_si(si(cfg))
+
+    @classmethod
+    def from_si(cls, s) -> "BeadGeometry":
+        """From a configuration's resolved SI values (ccpj.config.SI)."""
+        return cls(s.bead_length, s.outer_radius, s.inner_radius, s.cone_angle, s.edge_radius)
 
     @classmethod
     def from_mm(cls, length_mm: float, outer_diameter_mm: float, inner_diameter_mm: float,

@@ -10,7 +10,8 @@ Resolution order: schema defaults <- user TOML file (only the keys it names)
 with a one-line message naming the key, the value and what is allowed.
 
 Units: the keys are in the units their names say (mm, deg, GPa, N); code that
-needs SI calls ``si(cfg)`` which returns metres, radians, pascals and newtons.
+needs SI calls ``si(cfg)`` once, which returns them typed in metres, radians,
+pascals and newtons (``SI``), and passes that down.
 """
 from __future__ import annotations
 
@@ -403,32 +404,81 @@ def config_hash(cfg: dict) -> str:
     return hashlib.sha256(json.dumps(cfg, sort_keys=True).encode()).hexdigest()[:16]
 
 
-def si(cfg: dict) -> dict:
-    """The values the engine needs, in SI units (m, rad, Pa, N, kg/m3)."""
-    b, s, f, t = cfg["bead"], cfg["string"], cfg["friction"], cfg["test"]
+@dataclass(frozen=True)
+class SI:
+    """A configuration resolved once into typed SI values (m, rad, Pa, N, kg/m3, s):
+    what the engine reads.  The dict stays for hashing, printing and the keys' own
+    readers (the string law's section); ``si(cfg)`` makes one, the beam keeps it."""
+    # bead
+    bead_count: int
+    bead_length: float            # m
+    outer_radius: float           # m
+    inner_radius: float           # m
+    cone_angle: float             # rad
+    edge_radius: float            # m
+    bead_E: float                 # Pa
+    bead_nu: float
+    bead_density: float           # kg/m3
+    bead_loss_factor: float       # resin material damping
+    seating_gap: float            # m, initial misalignment at the rim
+    seating_gap_seed: int
+    # string
+    string_radius: float          # m
+    string_length: float          # m
+    string_E: float               # Pa
+    string_density: float         # kg/m3
+    # friction coefficients
+    mu_bead_bead: float
+    mu_string_bead: float
+    mu_indenter_bead: float
+    # test
+    test_type: str
+    pretension: float             # N
+    max_displacement: float       # m
+    indenter_offset: float        # m
+    indenter_speed: float         # m/s
+    gravity: bool
+    unload: bool
+    # numerics
+    resolution: str
+    edge_probe_radius: float      # m
+    pretension_speed: float       # m/s
+    bead_density_scale: float
+    string_density_scale: float
+    overlap_ratio_floor: float    # m
+    max_overlap_to_half_space: float
+    max_overlap_to_probe_radius: float
+    max_energy_drift: float
+    timestep_rule: str
+    timestep_safety: float
+    # output
+    sample_every: float           # m of travel between samples
+    vtk_every: float              # m of travel between VTK snapshots
+
+
+def si(cfg: dict) -> SI:
+    """The configuration's values in SI units, resolved once."""
+    b, s, f, t, n = cfg["bead"], cfg["string"], cfg["friction"], cfg["test"], cfg["numerics"]
     mm = 1e-3
-    return {
-        "bead_count": b["count"],
-        "bead_length": b["length_mm"] * mm,
-        "outer_radius": b["outer_diameter_mm"] * mm / 2,
-        "inner_radius": b["inner_diameter_mm"] * mm / 2,
-        "cone_angle": math.radians(b["cone_angle_deg"]),
-        "edge_radius": b["edge_radius_mm"] * mm,
-        "bead_E": b["youngs_modulus_GPa"] * 1e9,
-        "bead_nu": b["poisson_ratio"],
-        "bead_density": b["density_kg_m3"],
-        "string_radius": s["diameter_mm"] * mm / 2,
-        "string_length": s["length_mm"] * mm,
-        "string_E": s["youngs_modulus_GPa"] * 1e9,
-        "string_density": s["density_kg_m3"],
-        "mu_bead_bead": f["bead_bead"],
-        "mu_string_bead": f["string_bead"],
-        "mu_indenter_bead": f["indenter_bead"],
-        "pretension": t["pretension_N"],
-        "max_displacement": t["max_displacement_mm"] * mm,
-        "indenter_offset": t["indenter_offset_mm"] * mm,
-        "indenter_speed": t["indenter_speed_mm_s"] * mm,
-    }
+    return SI(
+        bead_count=b["count"], bead_length=b["length_mm"] * mm, outer_radius=b["outer_diameter_mm"] * mm / 2,
+        inner_radius=b["inner_diameter_mm"] * mm / 2, cone_angle=math.radians(b["cone_angle_deg"]),
+        edge_radius=b["edge_radius_mm"] * mm, bead_E=b["youngs_modulus_GPa"] * 1e9, bead_nu=b["poisson_ratio"],
+        bead_density=b["density_kg_m3"], bead_loss_factor=b["loss_factor"], seating_gap=b["seating_gap_mm"] * mm,
+        seating_gap_seed=b["seating_gap_seed"],
+        string_radius=s["diameter_mm"] * mm / 2, string_length=s["length_mm"] * mm,
+        string_E=s["youngs_modulus_GPa"] * 1e9, string_density=s["density_kg_m3"],
+        mu_bead_bead=f["bead_bead"], mu_string_bead=f["string_bead"], mu_indenter_bead=f["indenter_bead"],
+        test_type=t["type"], pretension=t["pretension_N"], max_displacement=t["max_displacement_mm"] * mm,
+        indenter_offset=t["indenter_offset_mm"] * mm, indenter_speed=t["indenter_speed_mm_s"] * mm,
+        gravity=t["gravity"], unload=t["unload"],
+        resolution=n["resolution"], edge_probe_radius=n["edge_probe_radius_mm"] * mm,
+        pretension_speed=n["pretension_speed_mm_s"] * mm, bead_density_scale=n["bead_density_scale"],
+        string_density_scale=n["string_density_scale"], overlap_ratio_floor=n["overlap_ratio_floor_mm"] * mm,
+        max_overlap_to_half_space=n["max_overlap_to_half_space"],
+        max_overlap_to_probe_radius=n["max_overlap_to_probe_radius"], max_energy_drift=n["max_energy_drift"],
+        timestep_rule=n["timestep_rule"], timestep_safety=n["timestep_safety"],
+        sample_every=cfg["output"]["sample_every_mm"] * mm, vtk_every=cfg["output"]["vtk_every_mm"] * mm)
 
 
 def readme_table() -> str:

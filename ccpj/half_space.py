@@ -140,8 +140,8 @@ def elastic_approach(contacts: pd.DataFrame, e_prime: float, layer_thickness: fl
 def check_contacts(contacts: pd.DataFrame, cfg: dict) -> pd.DataFrame:
     """elastic_approach with the bead's E' and the Winkler layer t_c of the configuration."""
     s = C.si(cfg)
-    return elastic_approach(contacts, plane_strain_modulus(s["bead_E"], s["bead_nu"]),
-                            contact_layer_thickness(BeadGeometry.from_config(cfg)))
+    return elastic_approach(contacts, plane_strain_modulus(s.bead_E, s.bead_nu),
+                            contact_layer_thickness(BeadGeometry.from_si(s)))
 
 
 def summary_line(table: pd.DataFrame) -> str:

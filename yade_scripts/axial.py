@@ -38,7 +38,6 @@ class AxialTest(BeamTest):
         return O.bodies[self.beam.tip_id].state.pos[0] - self.tip_x_rest
 
     def cycle(self) -> list[Sample]:
-        cfg = self.cfg
         tip = O.bodies[self.beam.tip_id]
         # the crosshead grips the tip bead: from now on its motion is prescribed (and takes no damping);
         # its weight is carried by the crosshead, not read by the load cell
@@ -47,9 +46,9 @@ class AxialTest(BeamTest):
         tip.state.isDamped = False
         O.forces.setPermF(self.beam.tip_id, V3(0, 0, 0))
         self.mon.weightless.add(self.beam.tip_id)
-        direction = 1.0 if cfg["test"]["type"] == "tensile" else -1.0
+        direction = 1.0 if self.si.test_type == "tensile" else -1.0
         self.drive(self.beam.tip_id, axis=0, direction=direction)
         base = self.start_cycle()
-        d_max = cfg["test"]["max_displacement_mm"] * 1e-3
-        every = min(cfg["output"]["sample_every_mm"] * 1e-3, d_max / SAMPLES_PER_STROKE)
-        return self.strokes(d_max, cfg["test"]["indenter_speed_mm_s"] * 1e-3, every, base)
+        d_max = self.si.max_displacement
+        every = min(self.si.sample_every, d_max / SAMPLES_PER_STROKE)
+        return self.strokes(d_max, self.si.indenter_speed, every, base)

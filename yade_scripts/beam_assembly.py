@@ -31,7 +31,7 @@ from yade_env import O, wrapper, utils
 from yade.gridpfacet import gridNode, gridConnection
 
 from ccpj.bead_geometry import BeadGeometry
-from ccpj.config import si
+from ccpj.config import SI, si
 from ccpj.contact_layout import GUIDE_INSET, GUIDE_RADIUS, INDENTER_RADIUS, RESOLUTIONS, BeadLayout, bead_layout
 from ccpj.string_law import string_area
 
@@ -69,6 +69,7 @@ def masks(k: int) -> dict:
 @dataclass
 class Beam:
     cfg: dict
+    si: SI                                                # cfg resolved once into SI values: what the engine reads
     geom: BeadGeometry
     layout: BeadLayout
     bead_ids: list = field(default_factory=list)          # clump ids, base first
@@ -138,8 +139,7 @@ def _set_clump_mass(cid: int, mass: float, i_axial: float, i_trans: float) -> No
     c.state.inertia = V3(*[i_axial if j == axial else i_trans for j in range(3)])
 
 
-def _materials(cfg: dict, layout: BeadLayout) -> dict:
-    s = si(cfg)
+def _materials(s: SI, layout: BeadLayout) -> dict:
     mats = {}
     # Receiving facets: infinitely stiff, so that YADE's harmonic mean
     # kn = 2 Ea Ra Eb Rb / (Ea Ra + Eb Rb) gives kn = 2 E_probe R_probe, and
@@ -148,17 +148,17 @@ def _materials(cfg: dict, layout: BeadLayout) -> dict:
     mats["facet"] = O.materials.append(wrapper.FrictMat(young=1e30, poisson=1.0, density=1.0,
                                                         frictionAngle=big_friction, label="facet"))
     mats["string"] = O.materials.append(wrapper.CohFrictMat(
-        young=s["string_E"], poisson=0.0, density=s["string_density"], frictionAngle=big_friction,
+        young=s.string_E, poisson=0.0, density=s.string_density, frictionAngle=big_friction,
         normalCohesion=1e300, shearCohesion=1e300, momentRotationLaw=False, label="string"))
     # guide: YADE's harmonic mean kn = 2 a b / (a + b), a = E_s R_s (string), b = Eg Rg, is two springs in
     # series, 2a (the nylon's side of the line contact) and 2b; 2b = guide_kn is the resin's side.  (Until
     # issue 5 the pair was forced to guide_kn, which cannot be done once the resin is stiffer than the nylon.)
     mats["guide"] = O.materials.append(wrapper.FrictMat(
         young=layout.guide_kn / (2 * GUIDE_RADIUS), poisson=layout.ks_ratio, density=MEMBER_DENSITY,
-        frictionAngle=math.atan(s["mu_string_bead"]), label="guide"))
+        frictionAngle=math.atan(s.mu_string_bead), label="guide"))
     mats["indenter"] = O.materials.append(wrapper.FrictMat(
         young=layout.indenter_kn / (2 * INDENTER_RADIUS), poisson=layout.ks_ratio, density=1.0,
-        frictionAngle=math.atan(s["mu_indenter_bead"]), label="indenter"))
+        frictionAngle=math.atan(s.mu_indenter_bead), label="indenter"))
     return mats
 
 
@@ -178,7 +178,7 @@ def _member(body, mask: int):
     return body
 
 
-def seating_gaps(cfg: dict, geom: BeadGeometry) -> dict:
+def seating_gaps(s: SI, geom: BeadGeometry) -> dict:
     """Initial misalignment (bead.seating_gap_mm): joint j's conical faces do not match (a cone-angle
     mismatch of fabrication), so they touch first at the male tip and open towards the rim, the gap
     growing linearly with the distance from the axis: g(rho) = A_j (rho - R_i) / (R_o - R_i), with A_j
@@ -189,9 +189,9 @@ def seating_gaps(cfg: dict, geom: BeadGeometry) -> dict:
     by the gap: the soft start of Text S2, stronger at low tension (the pretension closes less of it).
     (A gap carried by the surface probes alone, until model version 3's skirts, showed at 90 deg only
     because the rim ring sat inside its true radius; a uniform tilt would seat again by a rigid motion.)"""
-    amp = cfg["bead"]["seating_gap_mm"] * 1e-3
-    rng = np.random.default_rng(cfg["bead"]["seating_gap_seed"])
-    a_joint = amp * rng.uniform(0.5, 1.0, max(cfg["bead"]["count"] - 1, 1))
+    amp = s.seating_gap
+    rng = np.random.default_rng(s.seating_gap_seed)
+    a_joint = amp * rng.uniform(0.5, 1.0, max(s.bead_count - 1, 1))
     r_in, r_out = geom.inner_radius, geom.outer_radius
 
     def gap(joint: int, centre) -> float:
@@ -203,21 +203,20 @@ def seating_gaps(cfg: dict, geom: BeadGeometry) -> dict:
 def build_beam(cfg: dict) -> Beam:
     """Create bodies for the beam described by cfg (engines must already be set)."""
     s = si(cfg)
-    res = RESOLUTIONS[cfg["numerics"]["resolution"]]
-    geom = BeadGeometry.from_config(cfg)
-    layout = bead_layout(geom, s["bead_E"], s["bead_nu"], s["string_radius"], res,
-                         edge_probe_radius=cfg["numerics"]["edge_probe_radius_mm"] * 1e-3)
-    beam = Beam(cfg=cfg, geom=geom, layout=layout)
-    mats = _materials(cfg, layout)
-    mass, i_ax, i_tr = geom.inertia(s["bead_density"])
+    res = RESOLUTIONS[s.resolution]
+    geom = BeadGeometry.from_si(s)
+    layout = bead_layout(geom, s.bead_E, s.bead_nu, s.string_radius, res, edge_probe_radius=s.edge_probe_radius)
+    beam = Beam(cfg=cfg, si=s, geom=geom, layout=layout)
+    mats = _materials(s, layout)
+    mass, i_ax, i_tr = geom.inertia(s.bead_density)
     mats["carrier"] = O.materials.append(wrapper.FrictMat(
         young=1.0, density=(mass / 2) / (4.0 / 3.0 * math.pi * CARRIER_RADIUS ** 3), label="carrier"))
     probe_mats: dict = {}
     beam.bead_mass, beam.bead_inertia, beam.centroid_x = mass, (i_ax, i_tr), geom.centroid_x
-    beam.inertia_scale = cfg["numerics"]["bead_density_scale"]
-    L, n = geom.length, s["bead_count"]
-    mu_bb = s["mu_bead_bead"]
-    gap_of = seating_gaps(cfg, geom)
+    beam.inertia_scale = s.bead_density_scale
+    L, n = geom.length, s.bead_count
+    mu_bb = s.mu_bead_bead
+    gap_of = seating_gaps(s, geom)
     beam.seating_gaps_mm = gap_of["per_joint_mm"] if gap_of["amplitude"] > 0 else []
 
     for k in range(n):
@@ -276,7 +275,7 @@ def build_beam(cfg: dict) -> Beam:
         beam.bore_planes.append((geom.bore_offset, L + geom.bore_offset))
     O.bodies[beam.bead_ids[0]].dynamic = False        # the base bead is held by the rig
 
-    _build_string(beam, mats, s)
+    _build_string(beam, mats)
     _build_indenter(beam, mats)
     # bodies whose motion is imposed take no damping, and YADE must not book any for them
     # (it would count lambda |F| |v| dt of the indenter's own work: ccpj/material_damping.py)
@@ -285,22 +284,23 @@ def build_beam(cfg: dict) -> Beam:
     return beam
 
 
-def _build_string(beam: Beam, mats: dict, s: dict) -> None:
+def _build_string(beam: Beam, mats: dict) -> None:
     """Nodes at the back bore end of the base bead, at both guide planes of every bead
     (GUIDE_INSET inside each bore end) and at the tip's front bore end.  So each joint is
     crossed by its own short segment, from one bead's front guides to the next bead's back
     guides, which runs diagonally when the joint opens and shifts the two bores sideways, as
     the cord does.  (Until issue 10 one node sat at each joint, shared by both bores: an
     opened default-resolution 40 deg joint pulled it out of one of them at 15 mm.)"""
-    geom, n, L = beam.geom, s["bead_count"], beam.geom.length
+    s = beam.si
+    geom, n, L = beam.geom, s.bead_count, beam.geom.length
     hb = geom.bore_offset
-    rs = s["string_radius"]
+    rs = s.string_radius
     xs = [hb] + [x for k in range(n) for x in (k * L + hb + GUIDE_INSET, (k + 1) * L + hb - GUIDE_INSET)] + [n * L + hb]
     beam_string = xs[-1] - xs[0]
-    free = s["string_length"] - beam_string
+    free = s.string_length - beam_string
     beam.string_lengths = {"in_beam_m": beam_string, "free_m": free}
     area = string_area(2 * rs)
-    scale = beam.cfg["numerics"]["string_density_scale"]
+    scale = s.string_density_scale
     beam.anchor_id = O.bodies.append(gridNode(V3(xs[0] - free, 0, 0), rs, material=mats["string"], fixed=True))
     for x in xs:
         beam.node_ids.append(O.bodies.append(gridNode(V3(x, 0, 0), rs, material=mats["string"], fixed=False)))
@@ -313,7 +313,7 @@ def _build_string(beam: Beam, mats: dict, s: dict) -> None:
     lengths = np.diff([xs[0] - free] + xs)
     for j, nid in enumerate(beam.node_ids):
         trib = 0.5 * (lengths[j] + (lengths[j + 1] if j + 1 < len(lengths) else 0.0))
-        real = s["string_density"] * area * trib
+        real = s.string_density * area * trib
         b = O.bodies[nid]
         b.state.mass = real * scale
         b.state.inertia = V3(1, 1, 1) * (real * scale * rs * rs * 0.4)
@@ -327,10 +327,10 @@ def _build_string(beam: Beam, mats: dict, s: dict) -> None:
 
 
 def _build_indenter(beam: Beam, mats: dict) -> None:
-    cfg, geom = beam.cfg, beam.geom
-    n, L = cfg["bead"]["count"], geom.length
+    s, geom = beam.si, beam.geom
+    n, L = s.bead_count, geom.length
     # Text S10: 7.5 mm behind the front edge of the tip bead's outer cylinder
-    beam.indenter_x = n * L - cfg["test"]["indenter_offset_mm"] * 1e-3
+    beam.indenter_x = n * L - s.indenter_offset
     z = geom.outer_radius + INDENTER_RADIUS + 2e-3          # parked above the beam
     ind = utils.sphere(V3(beam.indenter_x, 0, z), INDENTER_RADIUS, material=mats["indenter"], fixed=True)
     ind.mask = INDENT

@@ -23,7 +23,6 @@ class BendingTest(BeamTest):
     """Pretension, settle, and one indenter cycle of test.max_displacement_mm."""
 
     def cycle(self) -> list[Sample]:
-        cfg = self.cfg
         ind = O.bodies[self.beam.indenter_id]
         # bring the indenter onto the tip bead's top surface (no load yet): the faceted surface's own
         # height under the indenter, not the true radius, which a coarse facet ring lies below (fast: 0.26 mm
@@ -39,5 +38,4 @@ class BendingTest(BeamTest):
         ind.state.pos = V3(self.beam.indenter_x, 0, z_rest)
         self.drive(self.beam.indenter_id, axis=2, direction=-1.0)      # down
         base = self.start_cycle()
-        return self.strokes(cfg["test"]["max_displacement_mm"] * 1e-3, cfg["test"]["indenter_speed_mm_s"] * 1e-3,
-                            cfg["output"]["sample_every_mm"] * 1e-3, base)
+        return self.strokes(self.si.max_displacement, self.si.indenter_speed, self.si.sample_every, base)

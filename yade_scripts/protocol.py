@@ -105,8 +105,7 @@ class Monitor:
     def __post_init__(self):
         self.probe = set(self.beam.probe_ids)
         self.radius = {pid: O.bodies[pid].shape.radius for pid in self.beam.probe_ids}
-        cfg = self.beam.cfg
-        self.e_prime = plane_strain_modulus(cfg["bead"]["youngs_modulus_GPa"] * 1e9, cfg["bead"]["poisson_ratio"])
+        self.e_prime = plane_strain_modulus(self.beam.si.bead_E, self.beam.si.bead_nu)
         self.ori0 = [O.bodies[c].state.ori for c in self.beam.bead_ids]
         self.nodes = set(self.beam.node_ids) | {self.beam.anchor_id}
         self.pairs = self.beam.segment_pairs()
@@ -170,7 +169,7 @@ class Monitor:
         w = approach_per_joint(joint, pts, kn, force, self.e_prime, self.beam.layout.layer_thickness,
                                probe_id=ids, cache=self.influence)
         to_radius = overlap / radius
-        floor = self.beam.cfg["numerics"]["overlap_ratio_floor_mm"] * 1e-3
+        floor = self.beam.si.overlap_ratio_floor
         surface = np.array([i in self.surface_probes for i in ids])
         to_hs = np.where(surface & (overlap > floor), overlap / np.maximum(w, 1e-30), 0.0)
         k_hs, k_r = int(np.argmax(to_hs)), int(np.argmax(to_radius))
@@ -201,9 +200,9 @@ class Monitor:
         """Stop when a probe sinks faster than the resin's elasticity allows, or deeper than its
         contact stays valid, naming the probe; returns the acceptance figures of this sample."""
         acc = self.overlap_acceptance(c)
-        num = self.beam.cfg["numerics"]
-        for key, limit, what in (("max_overlap_to_half_space", num["max_overlap_to_half_space"], "half-space approach"),
-                                 ("max_overlap_to_probe_radius", num["max_overlap_to_probe_radius"], "probe radius")):
+        s = self.beam.si
+        for key, limit, what in (("max_overlap_to_half_space", s.max_overlap_to_half_space, "half-space approach"),
+                                 ("max_overlap_to_probe_radius", s.max_overlap_to_probe_radius, "probe radius")):
             if acc[key] <= limit:
                 continue
             worst = acc["worst_half_space"] if what == "half-space approach" else acc["worst_radius"]
@@ -280,6 +279,7 @@ class BeamTest:
 
     def __init__(self, cfg: dict, beam: Beam, progress=None, vtk=None):
         self.cfg, self.beam = cfg, beam
+        self.si = beam.si                   # the SI values the run reads (cfg: the string law's own section)
         self.mon = Monitor(beam)
         self.progress = progress or (lambda msg: None)
         self.vtk = vtk
@@ -287,9 +287,9 @@ class BeamTest:
         self.samples: list[Sample] = []
         self.string = None
         if needs_string_update(cfg["string"]):
-            self.string = StringElements(beam, planned_tension_N=cfg["test"]["pretension_N"])
+            self.string = StringElements(beam, planned_tension_N=self.si.pretension)
             self.mon.string_elements = self.string
-        self.timestep = TimeStep(beam, cfg["numerics"])          # sets O.dt
+        self.timestep = TimeStep(beam)          # sets O.dt
         self.checks["timestep"] = self.timestep.record
         self.tip_rest = self.mon.tip_height(self.gravity_axis)    # retaken once the string is pulled
         self.anchor_x0 = O.bodies[beam.anchor_id].state.pos[0]
@@ -335,14 +335,14 @@ class BeamTest:
     # ------------------------------------------------------ pretension
     def pretension(self) -> None:
         """Pull the anchor (-x) until the base tension reaches the target, then hold."""
-        target = self.cfg["test"]["pretension_N"]
+        target = self.si.pretension
         nw = newton()
         nw.damping = 0.3                    # the pull is not part of the measured cycle
         # As in the seed's FE, the beads start aligned and the string is pulled first;
         # gravity comes on once the beam is jammed (a loose chain would just fall).
         anchor = O.bodies[self.beam.anchor_id]
         k_string = 1.0 / sum(1.0 / O.interactions[a, b].phys.kn for a, b in self.beam.segment_pairs())
-        v_max = self.cfg["numerics"]["pretension_speed_mm_s"] * 1e-3
+        v_max = self.si.pretension_speed
         chunk = max(1, int(2e-4 / O.dt))
         t0 = O.time
         if target > 0:
@@ -360,7 +360,7 @@ class BeamTest:
         anchor.state.vel = V3(0, 0, 0)
         # the sag under self-weight is measured from the jammed beam (the pull seats and shortens it)
         self.tip_rest = self.mon.tip_height(self.gravity_axis)
-        self.beam.set_gravity(GRAVITY if self.cfg["test"]["gravity"] else 0.0, self.gravity_axis)
+        self.beam.set_gravity(GRAVITY if self.si.gravity else 0.0, self.gravity_axis)
         self.checks["pretension"] = {"anchor_pull_mm": (self.anchor_x0 - anchor.state.pos[0]) * 1e3,
                                      "tension_N": self.mon.tension_base(), "time_s": O.time - t0}
         self.settle()
@@ -376,7 +376,7 @@ class BeamTest:
                 break
             if O.time - t0 > max_time:
                 break
-        newton().damping = newton_damping(self.cfg["bead"]["loss_factor"])
+        newton().damping = newton_damping(self.si.bead_loss_factor)
         self.timestep.update(allow_raise=True)      # the jammed beam's own contacts set the step from here
         c = self.mon.contacts()
         sag = self.tip_rest - self.mon.tip_height(self.gravity_axis)      # along gravity: bending z, axial x
@@ -394,7 +394,7 @@ class BeamTest:
         if sag > MAX_TIP_SAG:
             raise SimulationError(f"after pretension the tip sinks {sag * 1e3:.3f} mm under self-weight "
                                   f"(> {MAX_TIP_SAG * 1e3} mm): the beam does not hold its shape")
-        if self.cfg["test"]["pretension_N"] > 0 and mismatch > MAX_TENSION_MISMATCH:
+        if self.si.pretension > 0 and mismatch > MAX_TENSION_MISMATCH:
             raise SimulationError(f"at rest the tip tension {tt:.2f} N differs from the base {tb:.2f} N by "
                                   f"{mismatch * 100:.1f} % (> {MAX_TENSION_MISMATCH * 100:.0f} %)")
 
@@ -443,14 +443,13 @@ class BeamTest:
         """Move the driven body d_max out along its direction and back (test.unload), with
         quarter-cosine speed ramps over the first and last RAMP of each stroke, sampling every
         ``sample_every`` of travel."""
-        cfg = self.cfg
         body = O.bodies[self.driven]
         x0 = body.state.pos[self.axis]
         self._sample("loading", 0.0, base, 0.0)
         ramp = min(0.5e-3, 0.1 * d_max)
         wall0, last_report = time.time(), 0.0
         vtk_next = 0.0
-        strokes = (("loading", 1.0), ("unloading", -1.0)) if cfg["test"]["unload"] else (("loading", 1.0),)
+        strokes = (("loading", 1.0), ("unloading", -1.0)) if self.si.unload else (("loading", 1.0),)
         for phase, sign in strokes:
             while True:
                 d = self.direction * (body.state.pos[self.axis] - x0)
@@ -477,7 +476,7 @@ class BeamTest:
                 self._sample(phase, d, base, f_mean)
                 if self.vtk is not None and (sign > 0 and d >= vtk_next or sign < 0 and d <= d_max - vtk_next):
                     self.vtk(phase, d)
-                    vtk_next += cfg["output"]["vtk_every_mm"] * 1e-3
+                    vtk_next += self.si.vtk_every
                 if time.time() - last_report > 10:
                     last_report = time.time()
                     self.progress(f"{phase} {d * 1e3:6.3f}/{d_max * 1e3:.1f} mm  F={self.samples[-1].force_N:7.3f} N  "
@@ -501,7 +500,7 @@ class BeamTest:
         self.w_load_max = max(self.w_load_max, s.indenter_work_J)
         residual = self._books(s)[0]
         scale = max(self.w_load_max, self.drift_floor)
-        limit = self.cfg["numerics"]["max_energy_drift"]
+        limit = self.si.max_energy_drift
         if abs(residual) > limit * scale:
             raise SimulationError(f"{s.phase} at {s.displacement_mm:.2f} mm: the energy books drift by {residual * 1e3:.3f} mJ, "
                                   f"{abs(residual) / scale * 100:.1f} % of the loading work (> {limit * 100:g} %, "
@@ -523,5 +522,5 @@ class BeamTest:
             "peak_kinetic_fraction_of_loading_work": peak_k / w_load if w_load > 0 else float("nan"),
             "damping_fraction_of_loop": (last.damping_dissipation_J / w) if w > 0 else float("nan"),
             "string_fraction_of_loop": (last.string_dissipation_J / w) if w > 0 else float("nan"),
-            "loss_factor_resin": self.cfg["bead"]["loss_factor"],
+            "loss_factor_resin": self.si.bead_loss_factor,
         }

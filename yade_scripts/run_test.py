@@ -85,7 +85,7 @@ def simulate(cfg: dict, out: Path, progress=print) -> dict:
         def vtk(phase, d):
             exporter.exportSpheres(what={"mask": "b.mask"})
             exporter.exportFacets()
-    test = (BendingTest if cfg["test"]["type"] == "bending" else AxialTest)(cfg, beam, progress=progress, vtk=vtk)
+    test = (BendingTest if beam.si.test_type == "bending" else AxialTest)(cfg, beam, progress=progress, vtk=vtk)
     record = {"status": "running", "bodies": len(O.bodies), "beads": len(beam.bead_ids),
               "string_nodes": len(beam.node_ids), "checks": test.checks}
     if beam.seating_gaps_mm:

@@ -195,8 +195,8 @@ def contacts_omega(beam: Beam) -> float:
 class TimeStep:
     """Sets O.dt by the configured rule and lowers it as stiffer contacts appear."""
 
-    def __init__(self, beam: Beam, numerics: dict):
-        self.beam, self.rule, self.safety = beam, numerics["timestep_rule"], numerics["timestep_safety"]
+    def __init__(self, beam: Beam):
+        self.beam, self.rule, self.safety = beam, beam.si.timestep_rule, beam.si.timestep_safety
         b = grounded_bound(beam)
         self.record = {"rule": self.rule, "safety": self.safety, "omega_bound": b["omega_max"],
                        "omega_bead": b["omega_bead"], "omega_node": b["omega_node"],
