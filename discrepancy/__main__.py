@@ -1,13 +1,13 @@
 """Run the discrepancy workflow on a folder of measured data.
 
     /usr/bin/python3.11 -m discrepancy --measured DIR --out OUT [--config BASE.toml] [--effects a,b,...]
-        [--max-runs N] [--resolution fast|default|fine] [--grid-points 3] [--cache DIR]
+        [--max-runs N] [--resolution fast|default|fine] [--grid-points 3] [--max-effects 1|2] [--cache DIR]
         [--workers N | --scheduler ADDRESS]
 
 Writes OUT/discrepancy.json (verdict, named effect, calibrated parameters, the
 gap before and after per condition and feature, the ranking of every
 candidate, the runs), OUT/model.toml (the base configuration with the named
-effect added) and OUT/report.html.  Model runs are cached by configuration
+effect, or the two named effects, added) and OUT/report.html.  Model runs are cached by configuration
 hash in --cache (default OUT/runs): a rerun costs nothing.
 """
 from __future__ import annotations
@@ -41,6 +41,8 @@ def main(argv=None) -> int:
     ap.add_argument("--max-runs", type=int, help="at most this many model runs (fewer grid points if needed)")
     ap.add_argument("--resolution", choices=C.RESOLUTIONS, help="numerics.resolution of every model run")
     ap.add_argument("--grid-points", type=int, default=W.GRID_POINTS, help="calibration runs per candidate and condition")
+    ap.add_argument("--max-effects", type=int, default=2, choices=(1, 2),
+                    help="2 (default): a second effect by forward selection when the first leaves a significant gap")
     ap.add_argument("--cache", type=Path, help="folder of cached model runs (default OUT/runs)")
     ap.add_argument("--workers", type=int, help="local cluster: runs at once (default: the machine's cores)")
     ap.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://host:8786")
@@ -56,13 +58,18 @@ def main(argv=None) -> int:
     extra = [f"numerics.resolution={args.resolution}"] if args.resolution else []
     grid = args.grid_points
     if args.max_runs is not None:
-        def needed(g):
-            return W.runs_needed(len(conditions), len(effects), g)
-        while grid > 2 and needed(grid) > args.max_runs:
+        def needed(g, m):
+            return W.runs_needed(len(conditions), len(effects), g, m)
+        while grid > 2 and needed(grid, args.max_effects) > args.max_runs:
             grid -= 1
-        if needed(grid) > args.max_runs:
+        if args.max_effects == 2 and needed(grid, 2) > args.max_runs >= needed(grid, 1):
+            # the budget holds one effect's calibration, not a second stage on top of it
+            print_flush(f"discrepancy: --max-runs {args.max_runs} leaves no room for a second effect "
+                        f"({needed(grid, 2)} runs); one effect at most")
+            args.max_effects = 1
+        if needed(grid, args.max_effects) > args.max_runs:
             raise C.ConfigError(f"--max-runs {args.max_runs}: {len(conditions)} condition(s) and {len(effects)} "
-                                f"candidate(s) need at least {needed(grid)} runs (2 grid points each); "
+                                f"candidate(s) need at least {needed(grid, 1)} runs (2 grid points each); "
                                 f"allow more runs or name fewer --effects")
     args.out.mkdir(parents=True, exist_ok=True)
     with dask_client(args.scheduler, args.workers) as client:
@@ -70,13 +77,13 @@ def main(argv=None) -> int:
         # every condition's configuration must load before anything runs
         for c in conditions:
             model.config(c)
-        result = W.run(conditions, effects, model, grid, print_flush)
+        result = W.run(conditions, effects, model, grid, print_flush, max_effects=args.max_effects)
     base_cfg = C.load(args.config, extra)
-    named = result["named_effect"]
-    model_cfg = C.load(args.config, extra + (EF.LIBRARY[named].overrides(result["parameters"][EF.LIBRARY[named].key]["value"])
-                                             if named else []))
+    named = " + ".join(result["named_effects"])
+    model_cfg = C.load(args.config, extra + EF.named_overrides(result["parameters"]))
     result["runs"] = [{"config_hash": h, "folder": f} for h, f in sorted(model.runs.items())]
     result["grid_points"] = grid
+    result["max_effects"] = args.max_effects
     result["effects"] = [e.name for e in effects]
     result["measured_folder"] = str(args.measured)
     result["conditions"] = {c.name: {"settings": c.settings, "curves": c.curve_files,

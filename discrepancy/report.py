@@ -53,10 +53,18 @@ def figure_condition(result, cond, model, out: Path, after_overrides) -> str:
     return name
 
 
+def _ranking_table(ranking: list) -> str:
+    rk = pd.DataFrame([{"candidate": r["name"], "parameters": ", ".join(f"{k} = {v['value']:.4g} {v['unit']}"
+                                                                         for k, v in r["parameters"].items()),
+                        "chi2": r["chi2"], "BIC": r["bic"], "gap norm": r["gap_norm"], "runs": r["runs"]}
+                       for r in ranking])
+    return rk.to_html(index=False, float_format=lambda v: f"{v:.4g}")
+
+
 def write_report(result: dict, conditions, model, out: Path) -> Path:
-    from discrepancy.effects import LIBRARY
-    named = result["named_effect"]
-    after = LIBRARY[named].overrides(result["parameters"][LIBRARY[named].key]["value"]) if named else []
+    from discrepancy.effects import named_overrides
+    named = " + ".join(result["named_effects"])
+    after = named_overrides(result["parameters"])
     parts = ["<!doctype html><meta charset='utf-8'><title>CCPJ-DEM discrepancy</title>",
              "<style>body{font-family:sans-serif;max-width:1150px;margin:2em auto;color:#222}table{border-collapse:collapse;"
              "font-size:13px}td,th{padding:3px 8px;border-bottom:1px solid #ddd}img{max-width:100%}</style>",
@@ -65,15 +73,14 @@ def write_report(result: dict, conditions, model, out: Path) -> Path:
              f"<p>{html.escape(result['reason'])}</p>",
              f"<p>gap norm (RMS z) before {result['gap_norm_before']:.3g}, after {result['gap_norm_after']:.3g} "
              f"(shrink {result['shrink']:.1%}); measured data {html.escape(result['measured_folder'])}</p>"]
-    if named:
-        (key, p), = result["parameters"].items()
-        parts.append(f"<p>calibrated: <b>{html.escape(key)} = {p['value']:.4g} {html.escape(p['unit'])}</b> "
-                     f"(bounds {p['bounds'][0]:g} to {p['bounds'][1]:g})</p>")
-    rk = pd.DataFrame([{"candidate": r["name"], "parameters": ", ".join(f"{k} = {v['value']:.4g} {v['unit']}"
-                                                                         for k, v in r["parameters"].items()),
-                        "chi2": r["chi2"], "BIC": r["bic"], "gap norm": r["gap_norm"], "runs": r["runs"]}
-                       for r in result["ranking"]])
-    parts.append("<h2>Ranking (BIC = chi2 + k ln n)</h2>" + rk.to_html(index=False, float_format=lambda v: f"{v:.4g}"))
+    for key, p in result["parameters"].items():
+        parts.append(f"<p>calibrated ({html.escape(p['effect'])}): <b>{html.escape(key)} = {p['value']:.4g} "
+                     f"{html.escape(p['unit'])}</b> (bounds {p['bounds'][0]:g} to {p['bounds'][1]:g})</p>")
+    parts.append("<h2>Ranking (BIC = chi2 + k ln n)</h2>" + _ranking_table(result["ranking"]))
+    if "second_stage" in result:
+        st = result["second_stage"]
+        parts.append(f"<h2>A second effect on top of {html.escape(st['first']['name'])} (forward selection)</h2>"
+                     + _ranking_table(st["ranking"]))
     for cond in conditions:
         fig = figure_condition(result, cond, model, out, after)
         parts.append(f"<h2>{html.escape(cond.name)}</h2><p>{html.escape(str(cond.settings))}</p><img src='{fig}'>")

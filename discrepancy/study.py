@@ -82,9 +82,9 @@ def main(argv=None) -> int:
         workflow(["--measured", str(measured), "--out", str(out / name / "result"), "--config", str(base),
                   "--cache", str(cache)])
         res = json.loads((out / name / "result" / "discrepancy.json").read_text())
-        (key, p), = res["parameters"].items() if res["parameters"] else ((None, {}),)
         rows.append({"case": name, "hidden": "; ".join(hidden) or "nothing", "verdict": res["verdict"],
-                     "named_effect": res["named_effect"] or "", "calibrated": f"{key} = {p['value']:.4g}" if key else "",
+                     "named_effect": " + ".join(res["named_effects"]),
+                     "calibrated": "; ".join(f"{k} = {p['value']:.4g}" for k, p in res["parameters"].items()),
                      "best_candidate": res.get("best_candidate", ""),
                      "gap_norm_before": res["gap_norm_before"], "gap_norm_after": res["gap_norm_after"],
                      "shrink": res["shrink"], "reason": res["reason"], "wall_s": time.time() - t0,

@@ -25,6 +25,19 @@ add it and show the gap shrink.
    significant.  Otherwise the verdict is "unexplained" and nothing is named.
    The pattern across features and conditions is what separates the
    candidates: each one's chi^2 sums every feature of every condition.
+4. A second effect, by forward selection (``max_effects`` 2, the default):
+   when the best single effect beats "no effect" by MARGIN_NONE but leaves
+   a significant gap, every other candidate is calibrated as in 2 on top of
+   it at its calibrated value and ranked with k = 2 against the first alone
+   (k = 1).  The second is named by the same rule: it beats the first alone
+   by MARGIN_NONE and its own runner-up by MARGIN_RUNNER, and the gap with
+   both is no longer significant.  A first that did not beat its runner-up
+   by MARGIN_RUNNER may still be half of a pair; the second must then be
+   that runner-up, so that the ambiguity is settled by naming both.  The
+   first is then calibrated again with the second in place (alone, it took
+   up part of the second's share).  Otherwise the verdict stays
+   "unexplained" and the json keeps the second stage's ranking.  Greedy
+   (the first is not re-chosen) and one step: a third effect is not tried.
 """
 from __future__ import annotations
 
@@ -124,109 +137,210 @@ def _propose(effect, evaluated: list, measured: dict) -> float | None:
     return mid
 
 
-def runs_needed(n_conditions: int, n_effects: int, grid_points: int) -> int:
-    return n_conditions * (1 + n_effects * grid_points + REFINE * min(REFINE_TOP, n_effects))
+def runs_needed(n_conditions: int, n_effects: int, grid_points: int, max_effects: int = 1) -> int:
+    """Model runs at most: the model as it stands, every candidate's grid and the leaders' verifying runs;
+    with a second effect, the same again for the other candidates on top of the first, and the first's
+    calibration again with the second in place."""
+    def stage(k: int) -> int:
+        return grid_points * k + REFINE * min(REFINE_TOP, k)
+    one = n_conditions * (1 + stage(n_effects))
+    if max_effects < 2 or n_effects < 2:
+        return one
+    return one + n_conditions * (stage(n_effects - 1) + 1 + stage(1))
 
 
-def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=print) -> dict:
-    measured = {c.name: measured_features(c.curves, c.summary, model.config(c)) for c in conditions}
-    progress(f"discrepancy: {len(conditions)} condition(s), {len(effects)} candidate(s), "
-             f"{runs_needed(len(conditions), len(effects), grid_points)} model runs at most")
-    # the model as it stands and every candidate's grid in one batch: both cores stay busy
-    # a grid point at the effect's off value is the model as it stands, which the baseline runs already
-    # (string_hysteresis at 0: a configuration of another hash, the same model bit for bit)
+def _calibrate(conditions, effects, model, measured: dict, fixed: list[str], grid_points: int,
+               label: str) -> tuple[list, list, dict]:
+    """Calibrate every candidate on top of the ``fixed`` overrides (none, or a first effect at its value).
+
+    Returns the features of the model with ``fixed`` alone per condition (None where a run failed),
+    a ranking row per candidate (its chi^2; the caller adds the BIC) and {name: (effect, value, gaps)}
+    of the candidates that ran."""
+    # the model with `fixed` alone and every candidate's grid in one batch: both cores stay busy.
+    # A grid point at the effect's off value is that model, which runs anyway (string_hysteresis at 0:
+    # a configuration of another hash, the same model bit for bit)
     offs = {e.name: e.off_value(model.config(conditions[0])) for e in effects}
     grids = {e.name: [v for v in e.grid(grid_points) if abs(v - offs[e.name]) > 1e-12] for e in effects}
-    grid_points_list = [(c, e.overrides(v)) for e in effects for v in grids[e.name] for c in conditions]
-    every = model.evaluate([(c, []) for c in conditions] + grid_points_list, "baseline+calibration")
+    points = [(c, fixed + e.overrides(v)) for e in effects for v in grids[e.name] for c in conditions]
+    every = model.evaluate([(c, list(fixed)) for c in conditions] + points, label)
     base, feats = every[:len(conditions)], iter(every[len(conditions):])
+    ranking, candidates = [], {}
+    evaluated = {e.name: [] for e in effects}        # effect -> [(value, {condition: features})]
+    base_by_cond = {c.name: f for c, f in zip(conditions, base)}
+    for e in effects:
+        for v in grids[e.name]:
+            evaluated[e.name].append((v, {c.name: next(feats) for c in conditions}))
+        # the model with `fixed` alone is the point of every axis at the effect's off value: free, and
+        # often the run nearest the truth
+        off = offs[e.name]
+        if all(abs(off - v) > 1e-12 for v, _ in evaluated[e.name]):
+            evaluated[e.name].append((off, dict(base_by_cond)))
+    # refinement: the leading candidates get a verifying run at the surrogate's minimum, REFINE times
+    for _ in range(REFINE if effects else 0):
+        lead = sorted(effects, key=lambda e: surrogate_chi2(e, evaluated[e.name], measured))[:REFINE_TOP]
+        proposals = [(e, _propose(e, evaluated[e.name], measured)) for e in lead]
+        proposals = [(e, v) for e, v in proposals if v is not None]
+        if not proposals:
+            break
+        vf = iter(model.evaluate([(c, fixed + e.overrides(v)) for e, v in proposals for c in conditions],
+                                 label.split("+")[0] + " verify"))
+        for e, v in proposals:
+            evaluated[e.name].append((v, {c.name: next(vf) for c in conditions}))
+    for e in effects:
+        runs_used = len(conditions) * len(evaluated[e.name])
+        scored = [(v, f) for v, f in evaluated[e.name] if math.isfinite(_chi2_of(f, measured))]
+        if not scored:
+            ranking.append({"name": e.name, "parameters": {}, "chi2": float("inf"),
+                            "gap_norm": float("nan"), "runs": runs_used, "note": "every run failed"})
+            continue
+        value, f = min(scored, key=lambda t: _chi2_of(t[1], measured))
+        gaps = {cn: compare(measured[cn], x) for cn, x in f.items()}
+        s = chi2(gaps)[0]
+        candidates[e.name] = (e, value, gaps)
+        ranking.append({"name": e.name, "parameters": {e.key: {"value": value, "unit": e.unit}},
+                        "chi2": s, "gap_norm": gap_norm(gaps),
+                        "runs": runs_used, "values_run": sorted(v for v, _ in evaluated[e.name]),
+                        "p_value": significant(gaps)[1]})
+    return base, ranking, candidates
+
+
+def _ranked(reference: list, rows: list, k: int, n: float) -> list:
+    """Reference rows (their own k, 0 if unsaid) and candidate rows with k parameters, by BIC =
+    chi^2 + k ln n."""
+    out = [{**r, "bic": r["chi2"] + r.get("k", 0) * math.log(max(n, 1.0))} for r in reference]
+    out += [{**r, "k": k, "bic": r["chi2"] + k * math.log(max(n, 1.0))} for r in rows]
+    out.sort(key=lambda r: r["bic"])
+    for r in out:
+        r["parsimony_criterion"] = "BIC"
+    return out
+
+
+def _lead(ranking: list, reference: str) -> tuple[dict | None, float, float]:
+    """The best candidate of a ranking and its BIC margins over the reference row and the runner-up."""
+    ref = next(r["bic"] for r in ranking if r["name"] == reference)
+    top = [r for r in ranking if r["name"] != reference]
+    if not top or not math.isfinite(top[0]["bic"]):
+        return None, 0.0, 0.0
+    runner = top[1]["bic"] if len(top) > 1 else float("inf")
+    return top[0], ref - top[0]["bic"], runner - top[0]["bic"]
+
+
+def _parameter(effect, value) -> dict:
+    return {effect.key: {"value": value, "unit": effect.unit, "effect": effect.name, "bounds": list(effect.bounds)}}
+
+
+def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=print, max_effects: int = 2) -> dict:
+    """The workflow on measured conditions with the candidate effects; ``max_effects`` 2 lets a second
+    effect be added by forward selection when the first, named by the rule, leaves a significant gap."""
+    measured = {c.name: measured_features(c.curves, c.summary, model.config(c)) for c in conditions}
+    progress(f"discrepancy: {len(conditions)} condition(s), {len(effects)} candidate(s), "
+             f"{runs_needed(len(conditions), len(effects), grid_points, max_effects)} model runs at most")
+    base, ranking1, candidates = _calibrate(conditions, effects, model, measured, [], grid_points,
+                                            "baseline+calibration")
     for c, f in zip(conditions, base):
         if f is None:
             raise SimulationError(f"the model without any effect failed for condition {c.name}; see {model.cache}")
     gaps_before = {c.name: compare(measured[c.name], f) for c, f in zip(conditions, base)}
     sig_before, p_before = significant(gaps_before)
     s0, n = chi2(gaps_before)
-    ranking = [{"name": "no effect", "parameters": {}, "chi2": s0, "bic": s0, "gap_norm": gap_norm(gaps_before),
-                "runs": len(conditions), "p_value": p_before}]
-    candidates = {}
-    if effects:
-        evaluated = {e.name: [] for e in effects}        # effect -> [(value, {condition: features})]
-        base_by_cond = {c.name: f for c, f in zip(conditions, base)}
-        for e in effects:
-            for v in grids[e.name]:
-                evaluated[e.name].append((v, {c.name: next(feats) for c in conditions}))
-            # the model as it stands is the point of every axis at the effect's off value: free, and often
-            # the run nearest the truth
-            off = offs[e.name]
-            if all(abs(off - v) > 1e-12 for v, _ in evaluated[e.name]):
-                evaluated[e.name].append((off, dict(base_by_cond)))
-        # refinement: the leading candidates get a verifying run at the surrogate's minimum, REFINE times
-        for _ in range(REFINE):
-            lead = sorted(effects, key=lambda e: surrogate_chi2(e, evaluated[e.name], measured))[:REFINE_TOP]
-            proposals = [(e, _propose(e, evaluated[e.name], measured)) for e in lead]
-            proposals = [(e, v) for e, v in proposals if v is not None]
-            if not proposals:
-                break
-            vf = iter(model.evaluate([(c, e.overrides(v)) for e, v in proposals for c in conditions], "verify"))
-            for e, v in proposals:
-                evaluated[e.name].append((v, {c.name: next(vf) for c in conditions}))
-        for e in effects:
-            runs_used = len(conditions) * len(evaluated[e.name])
-            scored = [(v, f) for v, f in evaluated[e.name] if math.isfinite(_chi2_of(f, measured))]
-            if not scored:
-                ranking.append({"name": e.name, "parameters": {}, "chi2": float("inf"), "bic": float("inf"),
-                                "gap_norm": float("nan"), "runs": runs_used, "note": "every run failed"})
-                continue
-            value, f = min(scored, key=lambda t: _chi2_of(t[1], measured))
-            gaps = {cn: compare(measured[cn], x) for cn, x in f.items()}
-            s = chi2(gaps)[0]
-            candidates[e.name] = (e, value, gaps)
-            ranking.append({"name": e.name, "parameters": {e.key: {"value": value, "unit": e.unit}},
-                            "chi2": s, "bic": s + math.log(max(n, 1.0)), "gap_norm": gap_norm(gaps),
-                            "runs": runs_used, "values_run": sorted(v for v, _ in evaluated[e.name]),
-                            "p_value": significant(gaps)[1]})
-    ranking.sort(key=lambda r: r["bic"])
-    for r in ranking:
-        r["parsimony_criterion"] = "BIC"
+    ranking = _ranked([{"name": "no effect", "parameters": {}, "chi2": s0, "gap_norm": gap_norm(gaps_before),
+                        "runs": len(conditions), "p_value": p_before}], ranking1, 1, n)
     result = {"measured": measured, "gap_before": gaps_before, "gap_norm_before": gap_norm(gaps_before),
               "p_value_before": p_before, "ranking": ranking, "n_features": n}
-    bic_none = next(r["bic"] for r in ranking if r["name"] == "no effect")
-    named, gaps_after, reason = None, gaps_before, ""
+    named, parameters, gaps_after, reason = [], {}, gaps_before, ""
     if not sig_before:
         verdict, reason = "no significant discrepancy", f"chi2 {s0:.3g} over {n:.3g} features: p = {p_before:.3g} >= {ALPHA}"
     else:
-        top = [r for r in ranking if r["name"] != "no effect"]
-        best_r = top[0] if top else None
-        runner = top[1]["bic"] if len(top) > 1 else float("inf")
-        if best_r is None or not math.isfinite(best_r["bic"]):
+        best_r, d_none, d_runner = _lead(ranking, "no effect")
+        if best_r is None:
             verdict, reason = "unexplained", "no candidate could be calibrated"
         else:
-            d_none, d_runner = bic_none - best_r["bic"], runner - best_r["bic"]
-            sig_after, p_after = significant(candidates[best_r["name"]][2])
-            result["best_candidate"] = best_r["name"]
+            first, value, gaps1 = candidates[best_r["name"]]
+            sig_after, p_after = significant(gaps1)
+            result["best_candidate"] = first.name
             result["margins"] = {"vs_no_effect": d_none, "vs_runner_up": d_runner,
                                  "required_vs_no_effect": MARGIN_NONE, "required_vs_runner_up": MARGIN_RUNNER}
-            result["best_candidate_gap"] = candidates[best_r["name"]][2]
-            if d_none < MARGIN_NONE or d_runner < MARGIN_RUNNER:
-                verdict = "unexplained"
-                reason = (f"{best_r['name']} leads by {d_none:.3g} over no effect and {d_runner:.3g} over the "
-                          f"runner-up (BIC; {MARGIN_NONE:g} and {MARGIN_RUNNER:g} required)")
-            elif sig_after:
-                verdict = "unexplained"
-                reason = f"{best_r['name']} leaves a significant gap (p = {p_after:.3g} < {ALPHA})"
+            result["best_candidate_gap"] = gaps1
+            lead = (f"{first.name} leads by {d_none:.3g} over no effect and {d_runner:.3g} over the "
+                    f"runner-up (BIC; {MARGIN_NONE:g} and {MARGIN_RUNNER:g} required)")
+            if d_none < MARGIN_NONE:
+                verdict, reason = "unexplained", lead
+            elif not sig_after:
+                if d_runner < MARGIN_RUNNER:
+                    verdict, reason = "unexplained", lead
+                else:
+                    verdict, named, parameters, gaps_after = "explained", [first.name], _parameter(first, value), gaps1
+                    reason = (f"{first.name} beats no effect by {d_none:.3g} and the runner-up by {d_runner:.3g} "
+                              f"(BIC); its remaining gap has p = {p_after:.3g}")
             else:
-                verdict, named = "explained", best_r["name"]
-                gaps_after = candidates[named][2]
-                reason = (f"{named} beats no effect by {d_none:.3g} and the runner-up by {d_runner:.3g} (BIC); "
-                          f"its remaining gap has p = {p_after:.3g}")
-    result.update({"verdict": verdict, "reason": reason, "named_effect": named,
-                   "parameters": ({candidates[named][0].key: {"value": candidates[named][1],
-                                                              "unit": candidates[named][0].unit,
-                                                              "effect": named,
-                                                              "bounds": list(candidates[named][0].bounds)}}
-                                  if named else {}),
+                verdict = "unexplained"
+                reason = (lead + "; " if d_runner < MARGIN_RUNNER else "") + \
+                    f"{first.name} leaves a significant gap (p = {p_after:.3g} < {ALPHA})"
+                others = [e for e in effects if e.key != first.key]
+                # a first whose runner-up is as good may still be half of a pair: the pair must then be
+                # those two, so that the ambiguity is settled by naming both, never by dropping one
+                runner_name = next(r["name"] for r in ranking if r["name"] not in ("no effect", first.name)) \
+                    if d_runner < MARGIN_RUNNER else None
+                if max_effects >= 2 and others:
+                    progress(f"discrepancy: {first.name} = {value:.4g} leaves a significant gap (p = {p_after:.3g}): "
+                             f"a second effect on top of it, {len(others)} candidate(s)")
+                    second = _second_effect(conditions, others, model, measured, first, value, best_r,
+                                            grid_points, n, runner_name)
+                    result["second_stage"] = second["stage"]
+                    reason += "; " + second["reason"]
+                    if second["named"] is not None:
+                        e2, v2, gaps2 = second["named"]
+                        verdict, named, gaps_after = "explained", [first.name, e2.name], gaps2
+                        parameters = {**_parameter(first, second["first_value"]), **_parameter(e2, v2)}
+                        reason = (f"{first.name} beats no effect by {d_none:.3g} and the runner-up by {d_runner:.3g} "
+                                  f"(BIC) but leaves a significant gap (p = {p_after:.3g}); " + second["reason"])
+    result.update({"verdict": verdict, "reason": reason, "named_effect": named[0] if named else None,
+                   "named_effects": named, "parameters": parameters,
                    "gap_after": gaps_after, "gap_norm_after": gap_norm(gaps_after)})
     before, after = result["gap_norm_before"], result["gap_norm_after"]
     result["shrink"] = 1.0 - after / before if before > 0 else 0.0
     result["candidates"] = {k: (v[0].name, v[1]) for k, v in candidates.items()}
     return result
+
+
+def _second_effect(conditions, others, model, measured, first, value, first_row, grid_points, n,
+                   must_be: str | None = None) -> dict:
+    """Forward selection, one step: every other candidate calibrated on top of the first at its value,
+    ranked with k = 2 against the first alone (k = 1), and named by the same rule: it must beat the
+    first alone by MARGIN_NONE and the runner-up by MARGIN_RUNNER, and leave no significant gap;
+    when the first did not beat its own runner-up, the second must be that runner-up (``must_be``)."""
+    _, rows, cand2 = _calibrate(conditions, others, model, measured, first.overrides(value), grid_points,
+                                "second effect+calibration")
+    alone = f"{first.name} alone"
+    ranking2 = _ranked([{**first_row, "name": alone, "k": 1}], rows, 2, n)
+    best2, d_alone, d_runner2 = _lead(ranking2, alone)
+    stage = {"first": {"name": first.name, "parameters": _parameter(first, value)}, "ranking": ranking2,
+             "margins": {"vs_first_alone": d_alone, "vs_runner_up": d_runner2,
+                         "required_vs_first_alone": MARGIN_NONE, "required_vs_runner_up": MARGIN_RUNNER}}
+    if best2 is None:
+        return {"stage": stage, "named": None, "reason": "no second candidate could be calibrated"}
+    e2, v2, gaps2 = cand2[best2["name"]]
+    stage["best"] = e2.name
+    if d_alone < MARGIN_NONE or d_runner2 < MARGIN_RUNNER:
+        why = (f"the best second effect, {e2.name}, leads by {d_alone:.3g} over {alone} and {d_runner2:.3g} over "
+               f"the runner-up (BIC; {MARGIN_NONE:g} and {MARGIN_RUNNER:g} required)")
+        return {"stage": stage, "named": None, "reason": why}
+    if must_be is not None and e2.name != must_be:
+        return {"stage": stage, "named": None,
+                "reason": (f"the best second effect, {e2.name}, is not {must_be}, which {first.name} did not beat "
+                           f"by the margin: the pair is not settled")}
+    # the first was calibrated without the second and took up some of its part: calibrated again with the
+    # second in place (one pass of coordinate descent; margins can only grow, the pair's chi^2 only fall)
+    _, _, refit = _calibrate(conditions, [first], model, measured, e2.overrides(v2), grid_points, "refit first")
+    v1 = value
+    if first.name in refit and chi2(refit[first.name][2])[0] < chi2(gaps2)[0]:
+        _, v1, gaps2 = refit[first.name]
+    stage["refit"] = {"effect": first.name, "value_before": value, "value_after": v1, "chi2_after": chi2(gaps2)[0]}
+    sig2, p2 = significant(gaps2)
+    if sig2:
+        return {"stage": stage, "named": None,
+                "reason": f"with {e2.name} added the gap is still significant (p = {p2:.3g} < {ALPHA})"}
+    return {"stage": stage, "named": (e2, v2, gaps2), "first_value": v1,
+            "reason": (f"{e2.name} added on top beats {alone} by {d_alone:.3g} and the runner-up by {d_runner2:.3g} "
+                       f"(BIC, 2 parameters); {first.name} calibrated again with it in place, {value:.4g} -> {v1:.4g}; "
+                       f"the remaining gap has p = {p2:.3g}")}

@@ -11,6 +11,7 @@ log scale for the modulus).  Model runs are cached across the cases."""
 import json
 import math
 import subprocess
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -190,3 +191,87 @@ def test_change_outside_the_library_is_not_named_confidently(tmp_path, cache):
     res = result_of(tmp_path, cache, make_measured(tmp_path, cache, ["test.pretension_N=35"], seed=31))
     assert res["gap_norm_before"] > 2
     assert res["verdict"] != "explained" and res["named_effect"] is None, (res["reason"], res["ranking"])
+
+
+# ------------------------------------------------------------------ forward selection, on a model of formulas
+
+class FormulaModel:
+    """Stands in for the DEM in the workflow's logic: each feature of each condition a smooth formula of
+    the three effects' keys, so that a case costs milliseconds.  The formulas' pattern is what tells the
+    effects apart (friction moves the damping, the modulus the stiffness at both angles, the edge radius
+    the 90 deg stiffness most)."""
+    KEYS = {"friction.bead_bead": "mu", "bead.youngs_modulus_GPa": "E", "bead.edge_radius_mm": "rp"}
+
+    def __init__(self, base_overrides=()):
+        self.base = list(base_overrides)
+        self.cache, self.runs = "formulas", {}
+
+    def config(self, cond, effect_overrides=()):
+        return C.load(None, cond.overrides() + self.base + list(effect_overrides))
+
+    def features(self, cond, overrides):
+        cfg = self.config(cond, overrides)
+        mu = C.get(cfg, "friction.bead_bead") - 0.15
+        lg = math.log(C.get(cfg, "bead.youngs_modulus_GPa") / 0.571)
+        rp = C.get(cfg, "bead.edge_radius_mm") - 0.5
+        if cond.name == "a40":
+            return {"apparent_bending_modulus_MPa": 300 * (1 + 0.5 * lg - 0.3 * rp),
+                    "loss_factor": 0.10 + 0.6 * mu, "peak_force_N": 5 * (1 + 0.3 * lg + 0.5 * mu),
+                    "residual_displacement_mm": 0.4 + 2 * mu + 0.3 * rp, "W_D_J": 0.018 * (1 + 3 * mu)}
+        return {"apparent_bending_modulus_MPa": 320 * (1 + 0.2 * lg - 0.8 * rp),
+                "loss_factor": 0.01 + 0.1 * mu, "peak_force_N": 3 * (1 + 0.6 * lg - 0.3 * rp),
+                "residual_displacement_mm": 0.05 + 0.2 * rp, "W_D_J": 0.001 * (1 + 2 * mu + 0.5 * lg)}
+
+    def evaluate(self, points, label="model"):
+        return [self.features(c, list(o)) for c, o in points]
+
+
+def formula_conditions(hidden, scale=None):
+    from discrepancy.measured import Condition
+    truth = FormulaModel(hidden)
+    conds = []
+    for name, angle in (("a40", 40), ("a90", 90)):
+        c = Condition(name, Path("."), {"bead.cone_angle_deg": angle})
+        f = truth.features(c, [])
+        if scale:
+            f = {k: v * scale.get(k, 1.0) for k, v in f.items()}
+        c.summary = {k: (v, 0.02 * abs(v)) for k, v in f.items()}
+        conds.append(c)
+    return conds
+
+
+FORMULA_EFFECTS = ["bead_friction", "bead_modulus", "edge_radius"]
+
+
+def test_a_second_effect_is_added_by_forward_selection():
+    from discrepancy import workflow as W
+    res = W.run(formula_conditions(["friction.bead_bead=0.25", "bead.youngs_modulus_GPa=1.2"]),
+                EF.select(FORMULA_EFFECTS), FormulaModel(), progress=lambda m: None)
+    assert res["verdict"] == "explained" and sorted(res["named_effects"]) == ["bead_friction", "bead_modulus"], \
+        (res["reason"], res.get("second_stage", {}).get("ranking"))
+    assert res["parameters"]["friction.bead_bead"]["value"] == pytest.approx(0.25, abs=0.15 * 0.5)
+    assert math.log(res["parameters"]["bead.youngs_modulus_GPa"]["value"] / 1.2) == pytest.approx(0, abs=0.3)
+    assert res["named_effect"] == res["named_effects"][0] and res["second_stage"]["margins"]["vs_first_alone"] >= 10
+    # a first that does not beat its runner-up by the margin: the pair is those two
+    tie = W.run(formula_conditions(["bead.edge_radius_mm=0.3", "friction.bead_bead=0.1"]), EF.select(FORMULA_EFFECTS),
+                FormulaModel(), progress=lambda m: None)
+    assert tie["margins"]["vs_runner_up"] < W.MARGIN_RUNNER, tie["ranking"]
+    assert tie["verdict"] == "explained" and sorted(tie["named_effects"]) == ["bead_friction", "edge_radius"], tie["reason"]
+    assert tie["parameters"]["bead.edge_radius_mm"]["value"] == pytest.approx(0.3, abs=0.05)
+    # one effect alone: named, and no second stage tried
+    one = W.run(formula_conditions(["friction.bead_bead=0.25"]), EF.select(FORMULA_EFFECTS), FormulaModel(),
+                progress=lambda m: None)
+    assert one["named_effects"] == ["bead_friction"] and "second_stage" not in one, one["reason"]
+    # the same data with the second stage switched off: the first alone leaves a significant gap
+    off = W.run(formula_conditions(["friction.bead_bead=0.25", "bead.youngs_modulus_GPa=1.2"]),
+                EF.select(FORMULA_EFFECTS), FormulaModel(), progress=lambda m: None, max_effects=1)
+    assert off["verdict"] == "unexplained" and off["named_effects"] == [] and "significant gap" in off["reason"]
+
+
+def test_forward_selection_names_no_pair_for_a_change_no_pair_makes():
+    from discrepancy import workflow as W
+    # the damping doubled at 90 deg only and the 40 deg stiffness down a fifth: no pair of the formulas' effects
+    res = W.run(formula_conditions(["friction.bead_bead=0.25"], {"W_D_J": 1.0, "loss_factor": 1.0,
+                                                                  "residual_displacement_mm": 1.6}),
+                EF.select(FORMULA_EFFECTS), FormulaModel(), progress=lambda m: None)
+    assert res["verdict"] != "explained" and res["named_effects"] == [], (res["reason"], res["ranking"])

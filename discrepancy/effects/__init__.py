@@ -71,3 +71,9 @@ def select(names: list[str] | None) -> list[Effect]:
             raise C.ConfigError(f"--effects {n}: no such effect; allowed: {', '.join(LIBRARY)}")
         out.append(LIBRARY[n])
     return out
+
+
+def named_overrides(parameters: dict) -> list[str]:
+    """The configuration overrides of the named effects at their calibrated values (a workflow
+    result's ``parameters``: key -> value, unit, effect, bounds)."""
+    return [o for p in parameters.values() for o in LIBRARY[p["effect"]].overrides(p["value"])]
