@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The test command: installs what is missing, then runs the whole suite
-# (reduced resolutions; 12 minutes here on 2 cores at model version 6, see README).
+# (reduced resolutions; about 17 minutes here on 2 cores alone, estimated, see README).
 #   bash tests/run.sh            all tests
 #   bash tests/run.sh -k mesh    any pytest arguments
 set -euo pipefail
