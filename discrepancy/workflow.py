@@ -225,6 +225,12 @@ def _lead(ranking: list, reference: str) -> tuple[dict | None, float, float]:
     return top[0], ref - top[0]["bic"], runner - top[0]["bic"]
 
 
+def _short_lead(name: str, reference: str, d_ref: float, d_runner: float) -> str:
+    """Why a leader is not named: its BIC margins against what they must reach."""
+    return (f"{name} leads by {d_ref:.3g} over {reference} and {d_runner:.3g} over the runner-up "
+            f"(BIC; {MARGIN_NONE:g} and {MARGIN_RUNNER:g} required)")
+
+
 def _parameter(effect, value) -> dict:
     return {effect.key: {"value": value, "unit": effect.unit, "effect": effect.name, "bounds": list(effect.bounds)}}
 
@@ -261,8 +267,7 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
             result["margins"] = {"vs_no_effect": d_none, "vs_runner_up": d_runner,
                                  "required_vs_no_effect": MARGIN_NONE, "required_vs_runner_up": MARGIN_RUNNER}
             result["best_candidate_gap"] = gaps1
-            lead = (f"{first.name} leads by {d_none:.3g} over no effect and {d_runner:.3g} over the "
-                    f"runner-up (BIC; {MARGIN_NONE:g} and {MARGIN_RUNNER:g} required)")
+            lead = _short_lead(first.name, "no effect", d_none, d_runner)
             if d_none < MARGIN_NONE:
                 verdict, reason = "unexplained", lead
             elif not sig_after:
@@ -322,9 +327,8 @@ def _second_effect(conditions, others, model, measured, first, value, first_row,
     e2, v2, gaps2 = cand2[best2["name"]]
     stage["best"] = e2.name
     if d_alone < MARGIN_NONE or d_runner2 < MARGIN_RUNNER:
-        why = (f"the best second effect, {e2.name}, leads by {d_alone:.3g} over {alone} and {d_runner2:.3g} over "
-               f"the runner-up (BIC; {MARGIN_NONE:g} and {MARGIN_RUNNER:g} required)")
-        return {"stage": stage, "named": None, "reason": why}
+        return {"stage": stage, "named": None,
+                "reason": _short_lead(f"the best second effect, {e2.name},", alone, d_alone, d_runner2)}
     if must_be is not None and e2.name != must_be:
         return {"stage": stage, "named": None,
                 "reason": (f"the best second effect, {e2.name}, is not {must_be}, which {first.name} did not beat "
