@@ -16,7 +16,13 @@ changes a setting of those runs only (fdfcc1c's default cycles stop on its 0.05 
 issue 10 ran it with numerics.max_probe_overlap_mm=0.15).  Its results differ
 from today's where the model has changed since, so that ratio is printed beside the figures, not
 judged at equal results.
+
+--alone runs one case at a time, so that a case can have the machine to itself as a user's single
+run does: the numerics before on one thread (what a run did then), today's numerics on one thread, and
+today's on every core (yade_scripts/yade_env.py: a single run's default now); the ratio is judged on
+the last.  Without it, cases run two at a time on one thread each, as in a sweep.
 """
+import os
 import argparse
 import json
 import subprocess
@@ -43,12 +49,18 @@ def main() -> int:
     ap.add_argument("--commit-set", action="append", default=[], metavar="KEY=VALUE",
                     help="a configuration override for the commit's runs only (repeatable), e.g. "
                          "numerics.max_probe_overlap_mm=0.15, the workaround issue 10 used on fdfcc1c")
+    ap.add_argument("--alone", action="store_true",
+                    help="one case at a time; today's numerics also on every core (see above)")
     args = ap.parse_args()
-    cases, at_commit = {}, {}
+    cores = len(os.sched_getaffinity(0))
+    cases, at_commit, threads = {}, {}, {}
     for a in args.angles:
         base = [f"bead.cone_angle_deg={a}", f"numerics.resolution={args.resolution}"]
         cases[f"a{a}_{args.resolution}_before"] = base + BASELINE
         cases[f"a{a}_{args.resolution}_now"] = base
+        if args.alone and cores > 1:
+            cases[f"a{a}_{args.resolution}_now_{cores}t"] = base
+            threads[f"a{a}_{args.resolution}_now_{cores}t"] = cores
         if args.against_commit:
             at_commit[f"a{a}_{args.resolution}_at_{args.against_commit}"] = base + args.commit_set
     args.runs.mkdir(parents=True, exist_ok=True)
@@ -56,15 +68,17 @@ def main() -> int:
 
     def runner(name, over):
         return (run_at_commit(tree, name, over, args.runs) if name in at_commit
-                else run_case(name, over, args.runs, force=True))
+                else run_case(name, over, args.runs, force=True, threads=threads.get(name, 1)))
     # the commit's cases first (they are the longest); timings: never from the cache
-    res = run_cases({**at_commit, **cases}, args.runs, runner=runner)
+    res = run_cases({**at_commit, **cases}, args.runs, runner=runner, workers=1 if args.alone else 2)
     ok = True
-    print(f"\n{'case':<22}{'status':>8}{'wall s':>9}{'steps':>9}{'steps/s':>9}{'dt s':>10}{'E_app':>8}{'eta':>8}")
+    print(f"\n{'case':<22}{'status':>8}{'threads':>8}{'wall s':>9}{'steps':>9}{'steps/s':>9}{'dt s':>10}"
+          f"{'E_app':>8}{'eta':>8}")
     for name, r in res.items():
         rec = r["record"]
         m = r["metrics"] or {}
-        print(f"{name:<22}{r['status']:>8}{rec.get('wall_time_s', float('nan')):9.0f}{rec.get('steps', 0):9d}"
+        print(f"{name:<22}{r['status']:>8}{rec.get('omp_threads', threads.get(name, 1)):>8}"
+              f"{rec.get('wall_time_s', float('nan')):9.0f}{rec.get('steps', 0):9d}"
               f"{rec.get('steps', 0) / max(rec.get('wall_time_s', 1), 1e-9):9.0f}{rec.get('dt_s', float('nan')):10.3g}"
               f"{m.get('apparent_bending_modulus_MPa', float('nan')):8.1f}{m.get('loss_factor', float('nan')):8.3f}")
     for a in args.angles:
@@ -72,6 +86,17 @@ def main() -> int:
         if b["status"] != "ok" or n["status"] != "ok":
             ok = False
             continue
+        if f"a{a}_{args.resolution}_now_{cores}t" in res:
+            n1 = n
+            n = res[f"a{a}_{args.resolution}_now_{cores}t"]
+            if n["status"] != "ok":
+                ok = False
+                continue
+            print(f"  {a} deg {args.resolution}: today's numerics on one thread {n1['record']['wall_time_s']:.0f} s "
+                  f"({b['record']['wall_time_s'] / n1['record']['wall_time_s']:.2f}x the numerics before), on {cores} "
+                  f"{n['record']['wall_time_s']:.0f} s; E_app {n['metrics']['apparent_bending_modulus_MPa']:.3f} against "
+                  f"{n1['metrics']['apparent_bending_modulus_MPa']:.3f} MPa, loss factor {n['metrics']['loss_factor']:.5f} "
+                  f"against {n1['metrics']['loss_factor']:.5f}")
         tb, tn = b["record"]["wall_time_s"], n["record"]["wall_time_s"]
         good = tn <= TARGET_S[args.resolution] and tb / tn >= 4
         ok &= good

@@ -146,8 +146,8 @@ def make_measured(tmp_path, cache, hidden, seed=7, conditions=CONDITIONS):
     return m
 
 
-def result_of(tmp_path, cache, measured):
-    r = run_discrepancy(measured, tmp_path / "out", cache)
+def result_of(tmp_path, cache, measured, *extra):
+    r = run_discrepancy(measured, tmp_path / "out", cache, *extra)
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr
     res = json.loads((tmp_path / "out" / "discrepancy.json").read_text())
     assert (tmp_path / "out" / "model.toml").is_file() and (tmp_path / "out" / "report.html").is_file()
@@ -187,8 +187,15 @@ def test_negative_control_names_nothing(tmp_path, cache):
 def test_change_outside_the_library_is_not_named_confidently(tmp_path, cache):
     """The beams were tensioned to 35 N where the conditions say 50 N (a force stand off by 30 %): no effect
     of the library is that.  (A softer string, 2.0 instead of 4.08 GPa, or a 120 mm string make no significant
-    gap on this reduced beam: the tension hardly changes over 4 mm of travel.)"""
-    res = result_of(tmp_path, cache, make_measured(tmp_path, cache, ["test.pretension_N=35"], seed=31))
+    gap on this reduced beam: the tension hardly changes over 4 mm of travel.)
+
+    One effect only (--max-effects 1): the second stage adds 52 reduced runs here (98 in all, 5.5 min of a
+    22.5 min suite, 17 December 2026), and the suite must stay under 20 min.  With the second stage this case
+    also ends "unexplained", nothing named (edge_radius 0.74 mm + bead_friction 0.134 still leave a significant
+    gap; README); forward selection's rule is tested on the model of formulas below, and on the DEM by the
+    full-size study (Table S2)."""
+    res = result_of(tmp_path, cache, make_measured(tmp_path, cache, ["test.pretension_N=35"], seed=31),
+                    "--max-effects", "1")
     assert res["gap_norm_before"] > 2
     assert res["verdict"] != "explained" and res["named_effect"] is None, (res["reason"], res["ranking"])
 

@@ -239,15 +239,17 @@ class Monitor:
         """Largest radial offset of the string axis from a bead's bore axis where the
         bore guides sit (inside each end of the bore), in m, and which bead."""
         b, worst, where = self.beam, 0.0, -1
-        planes = [b.geom.bore_offset + GUIDE_INSET, b.geom.length + b.geom.bore_offset - GUIDE_INSET]
-        nodes = [O.bodies[j].state.pos for j in b.node_ids]
+        planes = (b.geom.bore_offset + GUIDE_INSET, b.geom.length + b.geom.bore_offset - GUIDE_INSET)
+        nodes = np.array([tuple(O.bodies[j].state.pos) for j in b.node_ids])
         for k, cid in enumerate(b.bead_ids):
             st = O.bodies[cid].state
             # rotation since assembly (the clump's own frame is its principal frame); the string's
-            # polyline in this bead's frame (assembly frame shifted to the bead's own x)
-            rot = st.ori * self.ori0[k].conjugate()
-            pts = [rot.conjugate() * (p - st.pos) + V3(b.centroid_x, 0, 0) for p in nodes]
-            xs = [p[0] for p in pts]
+            # polyline in this bead's frame (assembly frame shifted to the bead's own x): R^T (p - x)
+            rot = (st.ori * self.ori0[k].conjugate()).toRotationMatrix()
+            R = np.array([[rot[i][j] for j in range(3)] for i in range(3)])
+            pts = (nodes - np.array(tuple(st.pos))) @ R
+            pts[:, 0] += b.centroid_x
+            xs = pts[:, 0]
             for xg in planes:
                 j = int(np.clip(np.searchsorted(xs, xg) - 1, 0, len(pts) - 2))
                 t = (xg - xs[j]) / (xs[j + 1] - xs[j]) if xs[j + 1] != xs[j] else 0.0

@@ -145,7 +145,7 @@ def main(argv=None) -> int:
     record, samples = simulate(cfg, out, progress)
     record.update({"config": cfg, "config_hash": C.config_hash(cfg), "model_version": C.MODEL_VERSION,
                    "yade_version": yade_version(),
-                   "git_commit": git_commit(), "python": sys.version.split()[0],
+                   "git_commit": git_commit(), "python": sys.version.split()[0], "omp_threads": O.numThreads,
                    "loss_factor_convention": "W_D/(pi*W_S)"})
     if samples is not None:
         write_csv(out / "curve.csv", pd.DataFrame([s.__dict__ for s in samples]))

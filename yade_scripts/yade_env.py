@@ -5,11 +5,15 @@ import os
 import sys
 from pathlib import Path
 
-# One OpenMP thread unless the user asks for more: on this 2-core machine the fast
-# 90 deg beam steps at 1250 steps/s on one thread and 1040 on two (its ~2300
-# potential interactions are too few to share), and one thread per run lets two
-# runs share the machine.  Must be set before YADE's libraries load.
-os.environ.setdefault("OMP_NUM_THREADS", "1")
+# A run uses every core this process may use, unless OMP_NUM_THREADS says otherwise.
+# Measured 17 December 2026, model version 6, one run alone on this 2-core machine: the fast
+# 40 deg cycle 55.7 s on one thread, 42.1 s on two (1.32x); the default 40 deg cycle 204 s
+# and 156 s (1.31x); E_app, loss factor and F(20 mm) agree within 2e-5 (the sums of the
+# interaction loop are taken in another order: two threads are not bit-identical, one is).
+# (At model version 2 the fast 90 deg beam, ~2300 potential interactions, stepped 20 % faster
+# on one thread.)  Cases that share the machine set one thread each: a sweep's, a benchmark's
+# and the discrepancy workflow's runs (sweep/case.py).  Must be set before YADE's libraries load.
+os.environ.setdefault("OMP_NUM_THREADS", str(len(os.sched_getaffinity(0))))
 
 ROOT = Path(__file__).resolve().parents[1]
 YADE_PY = "/usr/lib/x86_64-linux-gnu/yade-double/py"
