@@ -68,9 +68,12 @@ SCHEMA: tuple[Param, ...] = (
     Param("bead.youngs_modulus_GPa", float, 0.571, "GPa", "Table S1 (resin, Text S4)", "Young's modulus of the bead resin", bounds=_POS),
     Param("bead.poisson_ratio", float, 0.4, "-", "Table S1", "Poisson's ratio of the bead resin", bounds=(0.0, 0.5, True, False)),
     Param("bead.density_kg_m3", float, 1000.0, "kg/m3", "Table S5", "density of the bead resin", bounds=_POS),
-    Param("bead.loss_factor", float, 0.05, "-",
-          "loss tangent of glassy photopolymer resins at room temperature, DMA at ~1 Hz: 0.03-0.1 (the seed gives none); ccpj/material_damping.py",
-          "material loss factor of the resin: rate-independent damping of vibrations (YADE non-viscous damping pi eta / 2); 0 = undamped",
+    Param("bead.loss_factor", float, 0.0, "-",
+          "off (issue 10, 17 Dec 2026): glassy photopolymer resins have a loss tangent of 0.03-0.1 (DMA at ~1 Hz; the seed "
+          "gives none), but YADE's non-viscous damping applied with it acts on each bead's absolute velocity, and in a "
+          "bending cycle 95-98 % of its tally is drag on the beads' drift, not loss of vibration "
+          "(benchmarks/damping_drift.py): it made the 90 deg loop depend on the speed; ccpj/material_damping.py",
+          "material loss factor of the resin applied as YADE non-viscous damping pi eta / 2 during the cycle; 0 = undamped (the default)",
           bounds=(0.0, 0.6, True, False)),
     Param("bead.seating_gap_mm", float, 0.0, "mm",
           "issue 12 (initial_misalignment): Text S2 blames the soft start of the measured curves on beads that are "

@@ -37,6 +37,27 @@ resin here:
 
 It is applied to the strings' nodes too (the nylon's loss factor is of the
 same order, and the string is not the subject of this term).
+
+Why it is off by default (bead.loss_factor = 0 since 17 December 2026).  The
+first property above does not hold in a bending cycle.  YADE's damping takes
+sign(v_i) of each body's *absolute* velocity, and the beads drift with the
+bending beam faster than they vibrate: 96.6 % of the dof-steps of a fast
+90 deg window (4-6 mm of travel) have the sign of the drift.  So the damping
+acts as a drag lambda |F_i| on the drift, F_i the unbalanced force's
+high-frequency part, and its work grows with the speed.  Measured
+(benchmarks/damping_drift.py, fast, bead.loss_factor 0.05): the tally
+lambda sum |F_i| |v_i| dt rebuilt from the beads' and nodes' velocities
+(12.0 uJ over the window, YADE's 12.1 uJ) falls to 1.4-5.7 % of itself when
+v_i is taken about its running mean over 0.5-10 ms (the vibration's share),
+2.9 % at 40 deg; at half the speed the window's tally is 4.7 uJ (x0.39).  It
+was 42 % of the fast 90 deg loop and made that loop fall by 26 % with the
+speed halved.  The cure of the chatter it was brought in for (issue 10) came
+from the model instead (one contact per tip probe, version 5; probes inside
+their facets, version 6): undamped, the fast cycles chatter by 0.31 % (40 deg)
+and 0.83 % (90 deg), and the 90 deg loop moves by -2.5 % with the speed
+halved.  The resin's loss is real, but this is not it; a frame-invariant form
+(a dashpot on each contact's relative velocity) would be, and is not in
+YADE's linear law.  The term stays, switchable, with its own energy book.
 """
 from __future__ import annotations
 
@@ -44,7 +65,8 @@ import math
 
 # Loss tangent of glassy acrylate / methacrylate photopolymer resins (SLA, DLP, PolyJet) at room
 # temperature, well below their glass transition (50-80 C), from dynamic mechanical analysis at about
-# 1 Hz: 0.03-0.1.  The seed gives none; 0.05 is the middle of that range.
+# 1 Hz: 0.03-0.1.  The seed gives none; 0.05 is the middle of that range (the value to set
+# bead.loss_factor to when the damping is wanted; the default is 0, see above).
 RESIN_LOSS_FACTOR = 0.05
 
 
