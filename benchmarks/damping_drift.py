@@ -25,6 +25,10 @@ near 1: the damping takes energy out of vibration; near 0: it drags the drift.
 The tally is checked against YADE's own O.energy['nonviscDamp'] over the window.
 
     /usr/bin/python3.11 benchmarks/damping_drift.py [--angle 90] [--resolution fast] [--from-mm 4 --span-mm 2]
+        [--window-ms 2] [--loss-factor 0.05] [--set test.indenter_speed_mm_s=25]
+
+Measured 17 December 2026 (fast, eta 0.05): the vibration's share 1.4 / 4.8 / 5.7 % at 90 deg (0.5 / 2 / 10 ms
+means), 3.2 % at half the speed, 2.9 % at 40 deg (README, material damping).
 """
 from __future__ import annotations
 
@@ -43,6 +47,7 @@ from yade_env import O  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ccpj import config as C  # noqa: E402
+from ccpj.material_damping import RESIN_LOSS_FACTOR  # noqa: E402
 from yade.minieigenHP import Vector3 as V3  # noqa: E402
 
 
@@ -55,12 +60,17 @@ def main() -> int:
     ap.add_argument("--from-mm", type=float, default=4.0, help="travel at which the window starts")
     ap.add_argument("--span-mm", type=float, default=2.0, help="travel the window spans")
     ap.add_argument("--window-ms", type=float, default=2.0, help="running-mean window of the drift velocity")
+    ap.add_argument("--loss-factor", type=float, default=RESIN_LOSS_FACTOR,
+                    help=f"bead.loss_factor of the damping looked at (default {RESIN_LOSS_FACTOR}; the model's default is 0)")
     args = ap.parse_args()
+    if not args.loss_factor > 0:
+        ap.error(f"--loss-factor {args.loss_factor}: must be > 0 (there is no damping to look at otherwise)")
     from protocol import make_engines, newton
     from beam_assembly import build_beam
     from bending import BendingTest
     cfg = C.load(None, [f"numerics.resolution={args.resolution}", f"bead.cone_angle_deg={args.angle}",
-                        f"test.max_displacement_mm={args.from_mm + args.span_mm + 0.5}", "test.unload=false"] + args.set)
+                        f"test.max_displacement_mm={args.from_mm + args.span_mm + 0.5}", "test.unload=false",
+                        f"bead.loss_factor={args.loss_factor}"] + args.set)
     O.reset()
     make_engines(cfg)
     beam = build_beam(cfg)
