@@ -54,8 +54,8 @@ was 42 % of the fast 90 deg loop and made that loop fall by 26 % with the
 speed halved.  The cure of the chatter it was brought in for (issue 10) came
 from the model instead (one contact per tip probe, version 5; probes inside
 their facets, version 6): undamped, the fast cycles chatter by 0.31 % (40 deg)
-and 0.83 % (90 deg), and the 90 deg loop moves by -2.5 % with the speed
-halved.  The resin's loss is real, but this is not it; a frame-invariant form
+and 0.82 % (90 deg), and the 90 deg loop moves by -2.2 % (fast) and -1.8 %
+(default) with the speed halved (benchmarks/quasi_static.py).  The resin's loss is real, but this is not it; a frame-invariant form
 (a dashpot on each contact's relative velocity) would be, and is not in
 YADE's linear law.  The term stays, switchable, with its own energy book.
 """
