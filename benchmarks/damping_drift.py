@@ -78,7 +78,7 @@ def main() -> int:
     test.pretension()
     speed = beam.si.indenter_speed
     lam = newton().damping
-    free = [c for c in beam.bead_ids[1:]] + [n for n in beam.node_ids[:-1]]
+    free = list(beam.bead_ids[1:]) + list(beam.node_ids[:-1])
     rigid = set(beam.bead_ids)
     rows, tally = [], []
     z0 = {}
@@ -96,18 +96,18 @@ def main() -> int:
     plain_run = test._run
 
     def run(steps):
-        """The test's own sample of steps; inside the window, every step's velocities recorded."""
+        """The test's own sample of steps; inside the window one step at a time (the test's own
+        _run, with its checks), every step's velocities recorded."""
         ind = O.bodies[beam.indenter_id].state.pos[2]
         z0.setdefault("z", ind)
         d = z0["z"] - ind
         if not args.from_mm * 1e-3 <= d < (args.from_mm + args.span_mm) * 1e-3:
             return plain_run(steps)
-        f_sum = 0.0
+        forces = []
         for _ in range(max(1, int(steps))):
-            O.step()
+            forces.append(plain_run(1))
             grab()
-            f_sum += O.forces.f(beam.indenter_id)[2]
-        return f_sum / max(1, int(steps))
+        return float(np.mean(forces))
     test._run = run
     test.cycle()
     dt = O.dt
