@@ -27,7 +27,7 @@ import math
 
 import numpy as np
 
-from yade_env import O
+from yade_env import O, world_inertia
 
 from beam_assembly import Beam
 
@@ -107,10 +107,9 @@ class DofMap:
             free = _free_dofs(b.state, True)
             if free:
                 self.col[cid] = (n, free, True)
-                R = np.array([[b.state.ori.toRotationMatrix()[i][j] for j in range(3)] for i in range(3)])
                 m6 = np.zeros((6, 6))
                 m6[:3, :3] = np.eye(3) * b.state.mass
-                m6[3:, 3:] = R @ np.diag([b.state.inertia[j] for j in range(3)]) @ R.T
+                m6[3:, 3:] = world_inertia(b.state)
                 masses.append(m6[np.ix_(free, free)])
                 n += len(free)
         for nid in beam.node_ids:

@@ -24,10 +24,24 @@ for p in (str(ROOT), str(ROOT / "yade_scripts")):
 if "yade" not in sys.modules and YADE_PY not in sys.path:
     sys.path.insert(0, YADE_PY)
 
+import numpy as np  # noqa: E402
 import yade  # noqa: E402,F401
 from yade import wrapper, utils  # noqa: E402,F401
 
 O = wrapper.Omega()
+
+
+def rotation_matrix(q):
+    """A YADE quaternion's rotation as a 3x3 numpy array (element by element: 15 us, where
+    numpy's sequence protocol on minieigen's Matrix3 takes 43 us)."""
+    m = q.toRotationMatrix()
+    return np.array([[m[i][j] for j in range(3)] for i in range(3)])
+
+
+def world_inertia(state):
+    """A body's inertia tensor in the world frame, R diag(I) R^T (YADE keeps it in the body's own)."""
+    R = rotation_matrix(state.ori)
+    return R @ np.diag([state.inertia[j] for j in range(3)]) @ R.T
 
 
 def yade_version() -> str:
