@@ -42,7 +42,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "yade_scripts"))
 sys.path.insert(0, str(ROOT))
 import yade_env  # noqa: E402,F401
-from yade_env import O  # noqa: E402
+from yade_env import O, world_inertia  # noqa: E402
 
 import numpy as np  # noqa: E402
 
@@ -103,11 +103,13 @@ def main() -> int:
         d = z0["z"] - ind
         if not args.from_mm * 1e-3 <= d < (args.from_mm + args.span_mm) * 1e-3:
             return plain_run(steps)
-        forces = []
+        forces, positions = [], []
         for _ in range(max(1, int(steps))):
-            forces.append(plain_run(1))
+            f, x = plain_run(1)
+            forces.append(f)
+            positions.append(x)
             grab()
-        return float(np.mean(forces))
+        return float(np.mean(forces)), float(np.mean(positions))
     test._run = run
     test.cycle()
     dt = O.dt
@@ -120,9 +122,7 @@ def main() -> int:
         st = O.bodies[b].state
         inert[j, :3] = st.mass
         if b in rigid:
-            R = np.array([[st.ori.toRotationMatrix()[r][c] for c in range(3)] for r in range(3)])
-            Iw = R @ np.diag([st.inertia[i] for i in range(3)]) @ R.T
-            inert[j, 3:] = np.diag(Iw)
+            inert[j, 3:] = np.diag(world_inertia(st))
     acc = np.diff(vel, axis=0) / dt                       # steps x bodies x 6 (the damped unbalanced force / m)
     v_mid = 0.5 * (vel[1:] + vel[:-1])
     w = max(1, int(round(args.window_ms * 1e-3 / dt)))

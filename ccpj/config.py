@@ -399,7 +399,12 @@ def to_toml(cfg: dict) -> str:
 # 6: the male-surface probes at least 0.2 mm (ccpj/contact_layout.py SURFACE_PROBE_MIN_RADIUS): bands near the
 #    bore cut into fewer, wider segments, a band at least 1.6 mm long, instead of 0.10-0.11 mm spheres on the
 #    inner band's thin triangles that stopped the 40 deg cycles at 120 N at default and fine resolution.
-MODEL_VERSION = 6
+# 7: the curve pairs the load cell's force, averaged over a sample's steps, with the travel averaged over the
+#    same steps, and the indenter's work is that force times the sample's travel (yade_scripts/protocol.py
+#    BeamTest._sample); until 6 the force went with the travel at the sample's end, half a sample on, which took
+#    0.11 mJ off the fast 90 deg loop and left the books -0.23 % open.  The settling after the pull runs at the
+#    step of the contacts the pull has made (BeamTest.pretension), not at the grounded bound's smaller one.
+MODEL_VERSION = 7
 
 
 def config_hash(cfg: dict) -> str:

@@ -14,20 +14,22 @@ writes no curve.  A string law other than linear is applied after every step
 Energy books of the cycle (all in J, from the start of loading):
     W_load = dU_bead_contacts + dU_string + dU_guides_indenter + dU_gravity
              + D_friction + D_damping + D_string + dK
-W_load (column indenter_work_J: the indenter's, or the crosshead's) is integrated
-from the recorded force; elastic energies are 0.5 F^2 / k summed over the contacts
+W_load (column indenter_work_J: the indenter's, or the crosshead's) is the sum over
+samples of the force averaged over a sample's steps times the travel over them (each
+step's force times its move: the integrator's own work); elastic energies are 0.5 F^2 / k summed over the contacts
 (the string law's own potential for a non-linear string); D_friction is YADE's
 plastDissip, D_string the hysteretic string's.
 """
 from __future__ import annotations
 
+import itertools
 import math
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from yade_env import O, wrapper
+from yade_env import O, rotation_matrix, wrapper
 
 from ccpj.cli import SimulationError
 from beam_assembly import GRAVITY, Beam
@@ -245,15 +247,15 @@ class Monitor:
             st = O.bodies[cid].state
             # rotation since assembly (the clump's own frame is its principal frame); the string's
             # polyline in this bead's frame (assembly frame shifted to the bead's own x): R^T (p - x)
-            rot = (st.ori * self.ori0[k].conjugate()).toRotationMatrix()
-            R = np.array([[rot[i][j] for j in range(3)] for i in range(3)])
+            R = rotation_matrix(st.ori * self.ori0[k].conjugate())
             pts = (nodes - np.array(tuple(st.pos))) @ R
             pts[:, 0] += b.centroid_x
             xs = pts[:, 0]
-            for xg in planes:
-                j = int(np.clip(np.searchsorted(xs, xg) - 1, 0, len(pts) - 2))
+            # (scalar arithmetic in Python: numpy's clip on scalars cost 1 ms a sample here)
+            for j, xg in zip(np.searchsorted(xs, planes) - 1, planes):
+                j = min(max(int(j), 0), len(pts) - 2)
                 t = (xg - xs[j]) / (xs[j + 1] - xs[j]) if xs[j + 1] != xs[j] else 0.0
-                p = pts[j] + (pts[j + 1] - pts[j]) * float(np.clip(t, 0.0, 1.0))
+                p = pts[j] + (pts[j + 1] - pts[j]) * min(max(float(t), 0.0), 1.0)
                 off = math.hypot(p[1], p[2])
                 if off > worst:
                     worst, where = off, k
@@ -302,14 +304,19 @@ class BeamTest:
         self.driven, self.axis, self.direction = body_id, axis, direction
 
     # ------------------------------------------------------ helpers
-    def _run(self, steps: int) -> float:
+    def _run(self, steps: int) -> tuple[float, float]:
         """Run steps; returns the driven body's load-cell force averaged over them (what a load
-        cell reads, and what makes W = sum F_mean * dd exact at constant speed): positive when
-        the beam resists the motion."""
+        cell reads: positive when the beam resists the motion) and the driven body's position
+        along the load axis averaged over the same steps, the travel that averaged force belongs
+        to.  A step's force is computed from the positions before its move (YADE's interaction
+        loop runs before NewtonIntegrator), so the pair is the force at each step's start
+        position, averaged."""
         # O.step() in a loop: O.run(n, True) costs ~40 ms of thread hand-over per call
-        n, f_sum, body, ax = max(1, int(steps)), 0.0, self.driven, self.axis
+        n, f_sum, x_sum, body, ax = max(1, int(steps)), 0.0, 0.0, self.driven, self.axis
         string = self.string
+        driven = O.bodies[body].state
         for _ in range(n):
+            x_sum += driven.pos[ax]
             O.step()
             if string is not None:
                 string.update()
@@ -320,7 +327,7 @@ class BeamTest:
         if v > MAX_BEAD_SPEED:
             raise SimulationError(f"a bead moves at {v:.3g} m/s (> {MAX_BEAD_SPEED} m/s): energy blow-up; "
                                   f"lower numerics.timestep_safety")
-        return -self.direction * f_sum / n
+        return -self.direction * f_sum / n, x_sum / n
 
     def _check_bore(self, when: str) -> float:
         off, k = self.mon.string_out_of_bore()
@@ -365,14 +372,20 @@ class BeamTest:
         self.beam.set_gravity(GRAVITY if self.si.gravity else 0.0, self.gravity_axis)
         self.checks["pretension"] = {"anchor_pull_mm": (self.anchor_x0 - anchor.state.pos[0]) * 1e3,
                                      "tension_N": self.mon.tension_base(), "time_s": O.time - t0}
+        # the pull has jammed the beam: its own contacts set the step of the settling (until model
+        # version 6 the settling ran at the grounded bound's step, 0.68 of it, and was 60 % of the steps
+        # before the cycle); settle() lowers it if gravity closes stiffer contacts, and re-evaluates it at rest
+        if target > 0:
+            self.timestep.update(allow_raise=True)
         self.settle()
 
     def settle(self, max_time: float = 0.3) -> None:
         """Damped rest under gravity and the held string; then the stability checks."""
-        chunk = max(1, int(2e-3 / O.dt))
         t0 = O.time
-        while True:
-            self._run(chunk)
+        for n in itertools.count():
+            self._run(max(1, int(2e-3 / O.dt)))
+            if n % 5 == 4:
+                self.timestep.update()
             ke = self.mon.kinetic_energy()
             if ke < 1e-9 and O.time - t0 > 0.02:
                 break
@@ -401,13 +414,20 @@ class BeamTest:
                                   f"{mismatch * 100:.1f} % (> {MAX_TENSION_MISMATCH * 100:.0f} %)")
 
     # ------------------------------------------------------ the cycle
-    def _sample(self, phase: str, d: float, base: dict, force: float) -> Sample:
+    def _sample(self, phase: str, d: float, base: dict, force: float, d_force: float | None = None) -> Sample:
+        """Record the state at travel d (the end of the sample's steps) with the load cell's force
+        averaged over those steps and d_force, the travel averaged over the same steps (BeamTest._run):
+        the curve pairs force with d_force.  (Until model version 7 it paired the averaged force with
+        d, half a sample further on: the loading curve lay half a sample to the right, the unloading
+        half a sample to the left, the loop lost slope x sample x travel (0.11 mJ of the fast 90 deg
+        0.83 mJ), and the trapezoid of those pairs left the books that much short.)"""
+        d_force = d if d_force is None else d_force
         c = self.mon.contacts()
         acc = self.mon.check_overlap(c, f"{phase} at {d * 1e3:.2f} mm")
         self._check_bore(f"{phase} at {d * 1e3:.2f} mm")
         en = O.energy
         s = Sample(
-            time_s=O.time - base["t"], phase=phase, displacement_mm=d * 1e3,
+            time_s=O.time - base["t"], phase=phase, displacement_mm=d_force * 1e3,
             force_N=force,
             string_tension_N=self.mon.tension_base(), tip_tension_N=self.mon.tension_tip(),
             tip_deflection_mm=(self.tip_displacement() - base["tip"]) * 1e3,
@@ -422,8 +442,10 @@ class BeamTest:
             probes_on_two_facets=acc["probes_on_two_facets"],
         )
         if self.samples:
-            p = self.samples[-1]
-            s.indenter_work_J = p.indenter_work_J + 0.5 * (s.force_N + p.force_N) * (s.displacement_mm - p.displacement_mm) * 1e-3
+            # the work of the sample's steps: each step's force times that step's move (the leap-frog's
+            # own work), i.e. the averaged force times the travel over the sample
+            s.indenter_work_J = self.samples[-1].indenter_work_J + force * (d - self._travel_end)
+        self._travel_end = d
         self.samples.append(s)
         self._check_drift(s)
         if len(self.samples) % TIMESTEP_RECHECK_SAMPLES == 0:
@@ -472,10 +494,10 @@ class BeamTest:
                 vel = V3(0, 0, 0)
                 vel[self.axis] = self.direction * sign * v
                 body.state.vel = vel
-                f_mean = self._run(n)
+                f_mean, x_mean = self._run(n)
                 body.state.vel = V3(0, 0, 0)
                 d = self.direction * (body.state.pos[self.axis] - x0)
-                self._sample(phase, d, base, f_mean)
+                self._sample(phase, d, base, f_mean, self.direction * (x_mean - x0))
                 if self.vtk is not None and (sign > 0 and d >= vtk_next or sign < 0 and d <= d_max - vtk_next):
                     self.vtk(phase, d)
                     vtk_next += self.si.vtk_every
