@@ -13,6 +13,9 @@ Loss factor (Fig. S19):
     W_D = closed-loop area = int_loading F dd - int_unloading F dd
     W_S = W_D / 2 + area between the unloading curve and the displacement axis
     eta = W_D / (pi W_S)          (convention "W_D/(pi*W_S)", bounded by 2/pi)
+
+Residual travel: where the unloading force has fallen to RESIDUAL_FORCE_FRACTION (1 %)
+of the peak force, interpolated (why not at zero force: at the constant).
 """
 from __future__ import annotations
 
@@ -25,8 +28,16 @@ from ccpj.config import ConfigError
 
 LOSS_FACTOR_CONVENTION = "W_D/(pi*W_S)"
 # bumped when a definition changes, so that cached metrics.json files are recomputed (2: the initial slope is
-# fitted on a uniform grid of its window, not on the samples)
-METRICS_VERSION = 2
+# fitted on a uniform grid of its window, not on the samples; 3: the residual travel at RESIDUAL_FORCE_FRACTION
+# of the peak force, not at the first sample of zero force)
+METRICS_VERSION = 3
+# The residual travel is read where the unloading force has fallen to this fraction of the peak force.  Where
+# it first returns to zero depends on the sampling, not on the beam: the force fades to zero over the last
+# tenth of a millimetre as the indenter lifts off (fast 40 deg, 50 N: 0.053 N at 0.601 mm, 0.003 N at 0.551 mm,
+# 0 at 0.502 mm), so the first zero sample was the figure, and the same cycle gave 0.493, 0.502 or 0.525 mm
+# (sample positions) with the step or the speed changed.  At 1 % those runs give 0.601, 0.599 and 0.587 mm;
+# 1 % is also about where a load cell's noise floor lies on a few-newton test.
+RESIDUAL_FORCE_FRACTION = 0.01
 MIN_POINTS = 5
 
 
@@ -128,15 +139,16 @@ def loop_energies(curve: Curve) -> dict:
 
 
 def residual_displacement(curve: Curve) -> float:
-    """Indenter travel left when the force first returns to zero on unloading (m); 0 if it never does."""
+    """Indenter travel left when the unloading force has fallen to RESIDUAL_FORCE_FRACTION of the peak
+    force (m), interpolated between the samples either side; 0 if it never falls that far."""
     du, fu = curve.branch(False)
-    below = np.where(fu <= 0)[0]
+    level = RESIDUAL_FORCE_FRACTION * max(float(np.max(curve.force)), 0.0)
+    below = np.where(fu <= level)[0]
     if len(below) == 0 or below[0] == 0:
         return 0.0 if len(below) == 0 else float(du[0])
     j = below[0]
-    # linear interpolation of the zero crossing between j-1 and j
     f0, f1 = fu[j - 1], fu[j]
-    t = f0 / (f0 - f1) if f0 != f1 else 0.0
+    t = (f0 - level) / (f0 - f1) if f0 != f1 else 0.0
     return float(du[j - 1] + t * (du[j] - du[j - 1]))
 
 

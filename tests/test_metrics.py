@@ -54,7 +54,29 @@ def test_parallelogram_loop():
     assert e["W_D_J"] == pytest.approx(2 * f0 * D, rel=1e-9)
     assert e["W_S_J"] == pytest.approx(0.5 * K * D ** 2, rel=1e-9)
     assert e["loss_factor"] == pytest.approx(4 * f0 / (math.pi * K * D), rel=1e-9)
-    assert M.residual_displacement(c) == pytest.approx(f0 / K, rel=1e-6)
+    level = M.RESIDUAL_FORCE_FRACTION * (K * D + f0)          # of the peak force
+    assert M.residual_displacement(c) == pytest.approx((f0 + level) / K, rel=1e-6)
+
+
+def test_the_residual_travel_does_not_depend_on_where_the_samples_fall():
+    """An unloading branch whose force fades to zero over its last 0.1 mm (as the indenter lifts off),
+    sampled every 0.05 mm on two grids half a sample apart: the residual travel is the same within 1 %.
+    (Read at the first sample of zero force, metrics version 2, the two differ by half a sample, 5 %.)"""
+    d_sep, fade = 0.5e-3, 0.1e-3
+
+    def unloading_force(d):
+        x = np.clip((d - d_sep) / fade, 0.0, None)
+        return np.where(x < 1, 0.5 * K * fade * x ** 2, K * (d - d_sep - 0.5 * fade))
+
+    def curve(offset):
+        d_up = np.arange(0, D + 1e-12, 0.05e-3)
+        d_dn = np.arange(D - offset, 0, -0.05e-3)
+        f = np.concatenate([K * d_up, unloading_force(d_dn)])
+        return M.Curve.from_arrays(np.concatenate([d_up, d_dn]), f, ["loading"] * len(d_up) + ["unloading"] * len(d_dn))
+    a, b = M.residual_displacement(curve(0.0)), M.residual_displacement(curve(0.025e-3))
+    assert a == pytest.approx(b, rel=0.01)
+    level = M.RESIDUAL_FORCE_FRACTION * K * D                   # above the fade: on the straight part
+    assert a == pytest.approx(d_sep + 0.5 * fade + level / K, rel=1e-6)
 
 
 def test_unloading_that_drops_to_zero_gives_two_over_pi():
