@@ -95,13 +95,15 @@ def test_without_friction_nothing_is_dissipated_by_friction(frictionless_90):
     assert c["displacement_mm"].max() == pytest.approx(1.0, abs=0.01)
 
 
-@pytest.mark.xfail(strict=True, reason="known defect (issue 3): over a 1 mm cycle the beam's vibration leaves "
-                   "a residual of ~28 % of the loading work (the full 20 mm cycle closes within 0.3 %)")
 def test_energy_books_close(short_cycle_90):
+    """The indenter's work is placed: elastic, gravity, kinetic and friction terms.  Until model
+    version 7 this was a known defect put down to vibration (~28 % of the loading work left over
+    on this 1 mm cycle, -0.23 % on a 20 mm one): it was the work integrated from the averaged force
+    paired with the travel half a sample on.  Measured now: -0.05 %."""
     res, out = short_cycle_90
     assert res.returncode == 0
     eb = json.loads((out / "run.json").read_text())["energy_books"]
-    assert abs(eb["residual_fraction_of_loading_work"]) < 0.03
+    assert abs(eb["residual_fraction_of_loading_work"]) < 0.005
 
 
 @pytest.mark.parametrize("angle", ["40"])
