@@ -1,6 +1,6 @@
 """Issue 10, item 5: wall time of the bending cycle with the numerics before issue 10
 (time step 0.3 of the grounded bound, beads at their true mass, string pulled at
-200 mm/s) against today's defaults (0.5 of the contacts' own critical step, beads
+200 mm/s) against today's defaults (0.7 of the contacts' own critical step, beads
 mass-scaled x2, 1000 mm/s; yade_scripts/timestep.py), on the same cases in the same
 run, and the ratio.  Both use today's model and code (probes, skirts, string,
 samples), so the ratio is the numerics' alone; targets: default cycle <= 5 min and
