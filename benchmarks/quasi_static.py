@@ -9,6 +9,7 @@ share of the loop.  With --with-120 also the 120 N cycles (run through, same per
 limits).
 
     /usr/bin/python3.11 benchmarks/quasi_static.py [--resolution fast] [--runs runs/quasi_static] [--with-120]
+        [--tensions 50 120]      (the halvings at each of these pretensions; 50 N alone by default)
 
 Exit 1 when a run failed or a figure is out of its limit.
 """
@@ -37,17 +38,21 @@ def main() -> int:
     ap.add_argument("--no-unscaled", action="store_true", help="skip the runs at the beads' true mass")
     ap.add_argument("--only-120", action="store_true", help="only the 120 N cycles")
     ap.add_argument("--workers", type=int, default=2, help="runs at a time (1 beside another benchmark)")
+    ap.add_argument("--tensions", nargs="+", type=float, default=[50.0],
+                    help="pretensions (N) whose cycle is also run with the speed and the step halved")
     args = ap.parse_args()
+    tensions = [] if args.only_120 else args.tensions
     cases = {}
     for a in args.angles:
         base = [f"bead.cone_angle_deg={a}", f"numerics.resolution={args.resolution}"]
-        if not args.only_120:
-            cases[f"a{a}_50N"] = base
-            cases[f"a{a}_50N_speed_half"] = base + ["test.indenter_speed_mm_s=25"]
-            cases[f"a{a}_50N_dt_half"] = base + [f"numerics.timestep_safety={HALF_STEP_SAFETY:g}"]
+        for t in tensions:
+            name, over = f"a{a}_{t:g}N", base + ([] if t == 50 else [f"test.pretension_N={t:g}"])
+            cases[name] = over
+            cases[f"{name}_speed_half"] = over + ["test.indenter_speed_mm_s=25"]
+            cases[f"{name}_dt_half"] = over + [f"numerics.timestep_safety={HALF_STEP_SAFETY:g}"]
         if not (args.no_unscaled or args.only_120):
             cases[f"a{a}_50N_unscaled"] = base + ["numerics.bead_density_scale=1"]   # the beads' true inertia
-        if args.with_120 or args.only_120:
+        if (args.with_120 or args.only_120) and 120 not in tensions:
             cases[f"a{a}_120N"] = base + ["test.pretension_N=120"]
     res = run_cases(cases, args.runs, workers=args.workers)
     ok = True
@@ -68,10 +73,10 @@ def main() -> int:
               f"{per_run['kinetic'] * 100:7.2f}{b['residual_fraction_of_loading_work'] * 100:8.2f}"
               f"{b['damping_fraction_of_loop']:10.3f}{r['record']['wall_time_s']:8.0f}"
               + (f"   OUT: {', '.join(bad)}" if bad else ""))
-    for a in [] if args.only_120 else args.angles:
-        base = res[f"a{a}_50N"]
+    for a, t in [(a, t) for a in args.angles for t in tensions]:
+        base = res[f"a{a}_{t:g}N"]
         for v in ("speed_half", "dt_half", "unscaled"):
-            r = res.get(f"a{a}_50N_{v}")
+            r = res.get(f"a{a}_{t:g}N_{v}")
             if r is None:
                 continue
             if base["status"] != "ok" or r["status"] != "ok":
@@ -88,7 +93,7 @@ def main() -> int:
             # shown because the 90 deg loop's damping share moves with the speed (README, known limits)
             fr = [q["metrics"]["W_D_J"] * (1 - q["record"]["energy_books"]["damping_fraction_of_loop"]) for q in (r, base)]
             parts.append(f"[W_D less resin damping {rel(*fr) * 100:+.2f} %]")
-            print(f"  {a} deg, {v.replace('_', ' ')}: " + "; ".join(parts))
+            print(f"  {a} deg, {t:g} N, {v.replace('_', ' ')}: " + "; ".join(parts))
     return 0 if ok else 1
 
 
