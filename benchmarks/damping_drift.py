@@ -42,7 +42,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "yade_scripts"))
 sys.path.insert(0, str(ROOT))
 import yade_env  # noqa: E402,F401
-from yade_env import O, world_inertia  # noqa: E402
+from yade_env import O, vec3, world_inertia  # noqa: E402
 
 import numpy as np  # noqa: E402
 
@@ -87,9 +87,9 @@ def main() -> int:
         v = np.zeros((len(free), 6))
         for j, b in enumerate(free):
             st = O.bodies[b].state
-            v[j, :3] = tuple(st.vel)
+            v[j, :3] = vec3(st.vel)
             if b in rigid:
-                v[j, 3:] = tuple(st.angVel)
+                v[j, 3:] = vec3(st.angVel)
         rows.append(v)
         tally.append(float(O.energy["nonviscDamp"]) if "nonviscDamp" in O.energy.keys() else 0.0)
 

@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from yade_env import O, rotation_matrix, wrapper
+from yade_env import O, rotation_matrix, vec3, wrapper
 
 from ccpj.cli import SimulationError
 from beam_assembly import GRAVITY, Beam
@@ -242,13 +242,13 @@ class Monitor:
         bore guides sit (inside each end of the bore), in m, and which bead."""
         b, worst, where = self.beam, 0.0, -1
         planes = (b.geom.bore_offset + GUIDE_INSET, b.geom.length + b.geom.bore_offset - GUIDE_INSET)
-        nodes = np.array([tuple(O.bodies[j].state.pos) for j in b.node_ids])
+        nodes = np.array([vec3(O.bodies[j].state.pos) for j in b.node_ids])
         for k, cid in enumerate(b.bead_ids):
             st = O.bodies[cid].state
             # rotation since assembly (the clump's own frame is its principal frame); the string's
             # polyline in this bead's frame (assembly frame shifted to the bead's own x): R^T (p - x)
             R = rotation_matrix(st.ori * self.ori0[k].conjugate())
-            pts = (nodes - np.array(tuple(st.pos))) @ R
+            pts = (nodes - np.array(vec3(st.pos))) @ R
             pts[:, 0] += b.centroid_x
             xs = pts[:, 0]
             # (scalar arithmetic in Python: numpy's clip on scalars cost 1 ms a sample here)

@@ -27,7 +27,7 @@ import math
 
 import numpy as np
 
-from yade_env import O, world_inertia
+from yade_env import O, vec3, world_inertia
 
 from beam_assembly import Beam
 
@@ -159,8 +159,8 @@ def contacts_omega(beam: Beam) -> float:
             parts = ((own(i.id1), -1.0), (own(i.id2), 1.0), (-1, 0.0))
         bodies.append([b for b, _ in parts])
         weights.append([w for _, w in parts])
-        cps.append(tuple(g.contactPoint))
-        nrm.append(tuple(g.normal))
+        cps.append(vec3(g.contactPoint))
+        nrm.append(vec3(g.normal))
         kn.append(ph.kn)
         ks.append(getattr(ph, "ks", 0.0))
     if not kn:

@@ -31,6 +31,12 @@ from yade import wrapper, utils  # noqa: E402,F401
 O = wrapper.Omega()
 
 
+def vec3(v) -> tuple:
+    """A YADE Vector3 as a tuple, element by element: tuple(v) walks minieigen's sequence protocol and
+    takes five times as long (a contact's point and normal: 23 us against 4 us)."""
+    return (v[0], v[1], v[2])
+
+
 def rotation_matrix(q):
     """A YADE quaternion's rotation as a 3x3 numpy array (element by element: 15 us, where
     numpy's sequence protocol on minieigen's Matrix3 takes 43 us)."""
