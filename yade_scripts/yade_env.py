@@ -9,7 +9,8 @@ from pathlib import Path
 # Measured 17 December 2026, model version 6, one run alone on this 2-core machine: the fast
 # 40 deg cycle 55.7 s on one thread, 42.1 s on two (1.32x); the default 40 deg cycle 204 s
 # and 156 s (1.31x); E_app, loss factor and F(20 mm) agree within 2e-5 (the sums of the
-# interaction loop are taken in another order: two threads are not bit-identical, one is).
+# interaction loop are taken in another order: two threads are not bit-identical, one is;
+# at 90 deg F(20 mm) moved 1.5 %, the phase of the beam's undamped 100 Hz mode).
 # (At model version 2 the fast 90 deg beam, ~2300 potential interactions, stepped 20 % faster
 # on one thread.)  Cases that share the machine set one thread each: a sweep's, a benchmark's
 # and the discrepancy workflow's runs (sweep/case.py).  Must be set before YADE's libraries load.
