@@ -51,7 +51,12 @@ def noisy_repeat(curve: pd.DataFrame, rng, noise: float) -> pd.DataFrame:
             continue
         d, f = br["displacement_mm"].to_numpy(), br["force_N"].to_numpy()
         lo, hi = d.min(), d.max()
-        grid = np.arange(lo, hi + 1e-12, EXPORT_STEP_MM)
+        # the grid ends where the branch does, as an instrument's record runs to the turnaround: the model's
+        # travel is read back from the largest (discrepancy/model.py), and a grid cut at the last step below
+        # it made the model travel 3.981 mm against the hidden run's 4 mm (model version 7, whose samples sit
+        # half a sample short of the turnaround), a gap of its own at 90 deg
+        grid = np.arange(lo, hi, EXPORT_STEP_MM)
+        grid = np.append(grid[grid < hi - 1e-3 * EXPORT_STEP_MM], hi)
         if sign < 0:
             grid = grid[::-1]
         order = np.argsort(d)

@@ -1,3 +1,4 @@
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -9,9 +10,11 @@ sys.path.insert(0, str(ROOT))
 PY = "/usr/bin/python3.11"
 
 
-def run_cli(*args, check=False):
-    """Run a project command with Debian's interpreter; returns CompletedProcess."""
-    return subprocess.run([PY, *map(str, args)], cwd=ROOT, capture_output=True, text=True, check=check)
+def run_cli(*args, check=False, threads=None):
+    """Run a project command with Debian's interpreter; returns CompletedProcess.  ``threads``: YADE's
+    OpenMP threads (default: every core, yade_scripts/yade_env.py); 1 where two runs must be bit-identical."""
+    env = None if threads is None else {**os.environ, "OMP_NUM_THREADS": str(threads)}
+    return subprocess.run([PY, *map(str, args)], cwd=ROOT, capture_output=True, text=True, check=check, env=env)
 
 
 @pytest.fixture

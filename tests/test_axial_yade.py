@@ -75,11 +75,16 @@ BEND90 = ["bead.cone_angle_deg=90", "test.max_displacement_mm=3"]
 @pytest.fixture(scope="module")
 def bending_laws(tmp_path_factory):
     from conftest import run_cli
+    # one thread: the laws are compared to 1e-6, and two threads sum the interaction loop in an order of
+    # their own each run (the linear and the lossless hysteretic law on two threads: 3 mN apart on 7.3 N at
+    # model version 7; on one thread identical)
+    def one_thread(*args):
+        return run_cli(*args, threads=1)
     root = tmp_path_factory.mktemp("laws")
     cases = {"linear": [], "hysteretic_0": ["string.axial_law=hysteretic"],
              "hysteretic_0.2": ["string.axial_law=hysteretic", "string.loss_factor=0.2"],
              "ogden": ["string.axial_law=ogden"]}
-    return {k: run(run_cli, root / k, "bending", *(BEND90 + v)) for k, v in cases.items()}
+    return {k: run(one_thread, root / k, "bending", *(BEND90 + v)) for k, v in cases.items()}
 
 
 def test_zero_string_loss_is_the_linear_string(bending_laws):
