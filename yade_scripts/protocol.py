@@ -228,7 +228,8 @@ class Monitor:
         for c in b.bead_ids[1:]:
             st = O.bodies[c].state
             w = st.ori.conjugate() * st.angVel
-            e += 0.5 * st.mass * st.vel.squaredNorm() + 0.5 * sum(st.inertia[j] * w[j] ** 2 for j in range(3))
+            # w * w, not w ** 2: a blown-up body's energy is then inf, where ** raises OverflowError
+            e += 0.5 * st.mass * st.vel.squaredNorm() + 0.5 * sum(st.inertia[j] * w[j] * w[j] for j in range(3))
         for n in b.node_ids[:-1]:
             st = O.bodies[n].state
             e += 0.5 * st.mass * st.vel.squaredNorm()
