@@ -148,8 +148,9 @@ SCHEMA: tuple[Param, ...] = (
           "when the resin damping of the drift made 0.6 and 0.8 ring): 0.7 moved E_app by +0.08 / -0.06 % (40 / 90 "
           "deg), the loop by 0.0 / +0.6 %, the 40 deg residual travel by -0.2 % (0.8: -0.6 %; read at 1 % of the "
           "peak force, ccpj/metrics.py); 0.8 moved the 90 deg F(20 mm) by +6 % (that force moves 1.5 % between one "
-          "and two threads: it reads the phase of the beam's undamped 100 Hz mode), so 0.7 keeps a margin; with bead.loss_factor > 0 use 0.5 (YADE's non-viscous damping "
-          "loses its grip on the top modes above omega dt = 1: benchmarks/damped_leapfrog.py)",
+          "and two threads: it reads the phase of the beam's undamped 100 Hz mode), so 0.7 keeps a margin; with "
+          "bead.loss_factor > 0 use 0.5 (YADE's non-viscous damping loses its grip on the top modes above "
+          "omega dt = 1: benchmarks/damped_leapfrog.py)",
           "fraction of the critical time step used", bounds=(0.0, 1.0, False, True)),
     Param("numerics.pretension_speed_mm_s", float, 1000.0, "mm/s",
           "issue 10 (200 until then; the string's waves run at ~190 m/s, the pull slows over its last 20 %)",

@@ -374,8 +374,9 @@ class BeamTest:
         self.checks["pretension"] = {"anchor_pull_mm": (self.anchor_x0 - anchor.state.pos[0]) * 1e3,
                                      "tension_N": self.mon.tension_base(), "time_s": O.time - t0}
         # the pull has jammed the beam: its own contacts set the step of the settling (until model
-        # version 6 the settling ran at the grounded bound's step, 0.68 of it, and was 60 % of the steps
-        # before the cycle); settle() lowers it if gravity closes stiffer contacts, and re-evaluates it at rest
+        # version 6 the settling ran at the grounded bound's step, 0.68 of the contacts' at safety 0.5,
+        # and took 62 % of the steps before the cycle); settle() lowers it if gravity closes stiffer
+        # contacts, and re-evaluates it at rest
         if target > 0:
             self.timestep.update(allow_raise=True)
         self.settle()
@@ -420,8 +421,9 @@ class BeamTest:
         averaged over those steps and d_force, the travel averaged over the same steps (BeamTest._run):
         the curve pairs force with d_force.  (Until model version 7 it paired the averaged force with
         d, half a sample further on: the loading curve lay half a sample to the right, the unloading
-        half a sample to the left, the loop lost slope x sample x travel (0.11 mJ of the fast 90 deg
-        0.83 mJ), and the trapezoid of those pairs left the books that much short.)"""
+        half a sample to the left, the loop lost each branch's force range times half a sample (0.11 mJ
+        of the fast 90 deg 0.84 mJ), and the work integrated from those pairs left the books that much
+        short.)"""
         d_force = d if d_force is None else d_force
         c = self.mon.contacts()
         acc = self.mon.check_overlap(c, f"{phase} at {d * 1e3:.2f} mm")
