@@ -15,7 +15,7 @@ Loss factor (Fig. S19):
     eta = W_D / (pi W_S)          (convention "W_D/(pi*W_S)", bounded by 2/pi)
 
 Residual travel: where the unloading force has fallen to RESIDUAL_FORCE_FRACTION (1 %)
-of the peak force, interpolated (why not at zero force: at the constant).
+of the peak force, interpolated (why not at zero force: see that constant).
 """
 from __future__ import annotations
 

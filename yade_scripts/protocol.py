@@ -300,6 +300,7 @@ class BeamTest:
         self.anchor_x0 = O.bodies[beam.anchor_id].state.pos[0]
         # the load cell: which body, along which world axis, moving which way (set by drive())
         self.driven, self.axis, self.direction = beam.indenter_id, 2, -1.0
+        self._travel_end = 0.0          # the driven body's travel at the last sample's end (its work's start)
 
     def drive(self, body_id: int, axis: int, direction: float) -> None:
         self.driven, self.axis, self.direction = body_id, axis, direction
