@@ -408,7 +408,10 @@ def to_toml(cfg: dict) -> str:
 #    BeamTest._sample); until 6 the force went with the travel at the sample's end, half a sample on, which took
 #    0.11 mJ off the fast 90 deg loop and left the books -0.23 % open.  The settling after the pull runs at the
 #    step of the contacts the pull has made (BeamTest.pretension), not at the grounded bound's smaller one.
-MODEL_VERSION = 7
+# 8: the outer cylinder's facets under the indenter: an odd number, the middle one centred on the top, so that the
+#    indenter presses on a horizontal facet (ccpj/contact_layout.py outer_sector_facets); until 7 the top facet was
+#    tilted by a quarter segment and pushed the tip sideways (the fast 90 deg loop 0.84 -> 0.42 mJ).
+MODEL_VERSION = 8
 
 
 def config_hash(cfg: dict) -> str:

@@ -281,6 +281,20 @@ def grid_phase(n: int) -> float:
     return math.pi / 2 - 2 * math.pi / n * 0.25
 
 
+def outer_sector_facets(n_az: int) -> list[tuple[float, float]]:
+    """Azimuth ranges (rad) of the outer cylinder's facets under the indenter: an odd number of the ring's
+    segments covering +-INDENTER_SECTOR, the middle one centred on the top, so that the facet the indenter
+    presses on is horizontal, as the top line of the real cylinder is.  (Until model version 7 they were laid a
+    quarter segment off the top, as the faces' grids are (grid_phase): the indenter then pressed on a facet
+    tilted by a quarter segment, 7.5 / 3.75 / 2.5 deg at fast / default / fine, and pushed the tip sideways
+    with tan(tilt) of its force, 0.13 at fast against the indenter's friction 0.1.  The tip's sideways slip
+    under that push was most of the 90 deg loop: 0.84 mJ at fast, 0.08 mJ with the indenter's friction off,
+    and it made the loop fall with the resolution, 0.457 / 0.423 / 0.411 mJ at 24 / 36 / 48 segments.)"""
+    width = 2 * math.pi / n_az
+    half = max(1, int(math.ceil(INDENTER_SECTOR / width - 0.5)))     # segments on each side of the top one
+    return [(math.pi / 2 + (k - 0.5) * width, math.pi / 2 + (k + 0.5) * width) for k in range(-half, half + 1)]
+
+
 def _band_probes(p0, p1, n: int):
     """The receiving facets of the band p0-p1 of a conical face cut into n segments (each quad split on one
     diagonal) and its probe seats, one at the incentre of each facet: (point, area, inradius, unit normal)."""
@@ -487,10 +501,7 @@ def bead_layout(geom: BeadGeometry, E: float, nu: float, string_radius: float,
     o0 = np.array([tA, geom.outer_radius])
     o1 = np.array([L - t_obtuse, geom.outer_radius])
     outer = []
-    n_sector = max(2, int(round(n_az * 2 * INDENTER_SECTOR / (2 * math.pi))))
-    for k in range(n_sector):
-        a0 = math.pi / 2 - INDENTER_SECTOR + 2 * INDENTER_SECTOR * (k + 0.25) / n_sector
-        a1 = math.pi / 2 - INDENTER_SECTOR + 2 * INDENTER_SECTOR * (k + 1.25) / n_sector
+    for a0, a1 in outer_sector_facets(n_az):
         q00, q01 = _revolve_point(*o0, a0), _revolve_point(*o0, a1)
         q10, q11 = _revolve_point(*o1, a0), _revolve_point(*o1, a1)
         outer += [[q00, q10, q11], [q00, q11, q01]]

@@ -164,6 +164,25 @@ def test_surface_height_is_the_facet_ring_under_the_indenter(res):
     assert math.isnan(surface_height(lay.outer_facets, 10.0, 0.0))      # off the bead: no surface
 
 
+@pytest.mark.parametrize("res", ["fast", "default", "fine"])
+def test_the_indenter_presses_on_a_horizontal_facet(res):
+    """Model version 8: the facet under the indenter is horizontal, as the real cylinder's top line is, and
+    the facets cover the indenter's sector.  A facet tilted by a quarter segment (until version 7) pushed the
+    tip sideways with tan(tilt) of the force: this fails on that layout (normal 7.5 deg off at fast)."""
+    from ccpj.contact_layout import INDENTER_SECTOR, surface_height
+    lay = _layout(90, res=res)
+    g = BeadGeometry.from_mm(15, 15, 0.78, 90, 0.05)
+    x = g.length / 2
+    for y in (0.0, 0.2e-3, -0.2e-3):           # flat across the top: the same height either side of it
+        assert surface_height(lay.outer_facets, x, y) == pytest.approx(surface_height(lay.outer_facets, x, 0.0), abs=1e-12)
+    under = [t for t in lay.outer_facets if min(v[1] for v in t) <= 0.0 <= max(v[1] for v in t)]
+    for tri in under:
+        n = np.cross(tri[1] - tri[0], tri[2] - tri[0])
+        assert abs(n[1]) / np.linalg.norm(n) < 1e-9          # no sideways component of its normal
+    azimuths = [math.atan2(v[2], v[1]) for tri in lay.outer_facets for v in tri]
+    assert min(azimuths) <= math.pi / 2 - INDENTER_SECTOR + 1e-9 and max(azimuths) >= math.pi / 2 + INDENTER_SECTOR - 1e-9
+
+
 @pytest.mark.parametrize("res", ["fast", "default"])
 @pytest.mark.parametrize("angle", [40, 90])
 def test_edge_rings_stay_on_the_face_as_the_joint_turns(angle, res):
