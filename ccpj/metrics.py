@@ -16,6 +16,10 @@ Loss factor (Fig. S19):
 
 Residual travel: where the unloading force has fallen to RESIDUAL_FORCE_FRACTION (1 %)
 of the peak force, interpolated (why not at zero force: see that constant).
+
+Force at the maximum travel, F(d_max): a least-squares line through the loading samples of the
+last END_FIT_FRACTION (0.5 %) of the travel, evaluated at d_max (why not the last sample: see
+that constant).
 """
 from __future__ import annotations
 
@@ -29,8 +33,9 @@ from ccpj.config import ConfigError
 LOSS_FACTOR_CONVENTION = "W_D/(pi*W_S)"
 # bumped when a definition changes, so that cached metrics.json files are recomputed (2: the initial slope is
 # fitted on a uniform grid of its window, not on the samples; 3: the residual travel at RESIDUAL_FORCE_FRACTION
-# of the peak force, not at the first sample of zero force)
-METRICS_VERSION = 3
+# of the peak force, not at the first sample of zero force; 4: the force at the maximum travel from a line through
+# the last END_FIT_FRACTION of the loading branch, not its last sample)
+METRICS_VERSION = 4
 # The residual travel is read where the unloading force has fallen to this fraction of the peak force.  Where
 # it first returns to zero depends on the sampling, not on the beam: the force fades to zero over the last
 # tenth of a millimetre as the indenter lifts off (fast 40 deg, 50 N: 0.053 N at 0.601 mm, 0.003 N at 0.551 mm,
@@ -38,6 +43,15 @@ METRICS_VERSION = 3
 # (sample positions) with the step or the speed changed.  At 1 % those runs give 0.601, 0.599 and 0.587 mm;
 # 1 % is also about where a load cell's noise floor lies on a few-newton test.
 RESIDUAL_FORCE_FRACTION = 0.01
+# F(d_max) is read from a line through the loading samples of the last 0.5 % of the travel (0.1 mm of a 20 mm
+# bending stroke: 17 samples over about 18 ms while the indenter slows to its turn, nearly two periods of the
+# beam's 100 Hz mode), not from the last sample: one sample reads the phase of that undamped mode.  Measured
+# (model version 8, 90 deg, 50 N): the last sample gave 3.103 / 2.890 / 3.044 N at fast / default / fine, the line
+# 3.118 / 3.091 / 3.104 N; fast with the speed or the step halved (model version 7) 3.020 / 3.084 / 3.105 N by the
+# last sample, 3.070 / 3.085 / 3.076 N by the line.  At 40 deg, where the curve is smooth, the two agree within
+# 0.01 N.  A line, not a mean, so that the branch's slope over the window does not bias it (a 1 mm tensile
+# stroke's window is 5 um: the last samples, fewer than 3 of them, give the last sample's force).
+END_FIT_FRACTION = 0.005
 MIN_POINTS = 5
 
 
@@ -150,6 +164,18 @@ def residual_displacement(curve: Curve) -> float:
     f0, f1 = fu[j - 1], fu[j]
     t = (f0 - level) / (f0 - f1) if f0 != f1 else 0.0
     return float(du[j - 1] + t * (du[j] - du[j - 1]))
+
+
+def force_at_max_displacement(curve: Curve) -> float:
+    """N: the loading branch's force at its largest travel, from a least-squares line through its samples
+    within END_FIT_FRACTION of the largest travel (the last sample's force when fewer than 3 lie there)."""
+    d, f = curve.branch(True)
+    d_max = float(np.max(d))
+    near = d >= d_max - END_FIT_FRACTION * max(d_max, 0.0)
+    if near.sum() < 3 or np.ptp(d[near]) <= 0:
+        return float(f[-1])
+    slope, at_max = np.polyfit(d[near] - d_max, f[near], 1)
+    return float(at_max)
 
 
 def linear_stiffness(curve: Curve) -> float:

@@ -37,7 +37,7 @@ def curve_metrics(curve: M.Curve, cfg: dict, window: float = 0.1) -> dict:
     geom = BeadGeometry.from_config(cfg)
     out = {"test_type": cfg["test"]["type"], "max_displacement_mm": curve.max_displacement * 1e3,
            "peak_force_N": float(curve.force.max()),
-           "force_at_max_displacement_N": float(curve.force[curve.loading][-1])}
+           "force_at_max_displacement_N": M.force_at_max_displacement(curve)}
     if cfg["test"]["type"] == "bending":
         k = M.initial_slope(curve, window)
         a, inertia = lever_arm_m(cfg), geom.second_moment_of_area()

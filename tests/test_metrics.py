@@ -79,6 +79,40 @@ def test_the_residual_travel_does_not_depend_on_where_the_samples_fall():
     assert a == pytest.approx(d_sep + 0.5 * fade + level / K, rel=1e-6)
 
 
+def test_the_force_at_the_end_of_the_stroke_reads_less_of_the_ring():
+    """A loading branch K d with a 100 Hz ring of 0.08 N (the undamped first mode of the 90 deg beam, a few
+    times its amplitude there) while the indenter slows to its turn as the protocol's quarter-cosine ramp does,
+    sampled as the protocol's load cell does (each 1 ms sample averaged).  Over eight phases of the ring at the
+    turn, F(d_max) stays within 0.4 of the ring's amplitude of K D (measured: 0.37); the last sample, metrics
+    version 3's F(d_max), reaches 0.97 of it (asserted too, so that this test fails on that definition)."""
+    speed, ramp, f_ring, amp, dt = 50e-3, 0.5e-3, 100.0, 0.08, 1e-4
+    d = [0.0]
+    while d[-1] < D:        # a stroke that slows over its last 0.5 mm to 5 % of its speed
+        v = speed * max(0.05, math.sin(0.5 * math.pi * min(D - d[-1], ramp) / ramp))
+        d.append(min(D, d[-1] + v * dt))
+    d = np.array(d)
+    t = np.arange(len(d)) * dt
+    err_fit, err_last = [], []
+    for phase in np.radians(np.arange(0, 360, 45)):
+        f = K * d + amp * np.sin(2 * math.pi * f_ring * (t - t[-1]) + phase)
+        ds = np.array([d[a:a + 10].mean() for a in range(0, len(d), 10)])
+        fs = np.array([f[a:a + 10].mean() for a in range(0, len(d), 10)])
+        curve = M.Curve.from_arrays(np.concatenate([ds, ds[::-1][1:]]), np.concatenate([fs, fs[::-1][1:]]),
+                                    ["loading"] * len(ds) + ["unloading"] * (len(ds) - 1))
+        err_fit.append(abs(M.force_at_max_displacement(curve) - K * ds.max()))
+        err_last.append(abs(fs[-1] - K * ds[-1]))
+    assert max(err_fit) < 0.4 * amp
+    assert max(err_last) > 0.9 * amp
+
+
+def test_the_force_at_the_end_of_a_short_stroke_is_its_last_sample():
+    """Fewer than 3 samples in the end window (a 1 mm tensile stroke sampled every 0.05 mm): the last one."""
+    d = np.linspace(0, 1e-3, 21)
+    curve = M.Curve.from_arrays(np.concatenate([d, d[::-1][1:]]), np.concatenate([5e4 * d, 5e4 * d[::-1][1:]]),
+                                ["loading"] * 21 + ["unloading"] * 20)
+    assert M.force_at_max_displacement(curve) == 50.0
+
+
 def test_unloading_that_drops_to_zero_gives_two_over_pi():
     e = M.loop_energies(loop("drop"))
     assert e["loss_factor"] == pytest.approx(2 / math.pi, rel=1e-9)
