@@ -121,21 +121,24 @@ class Monitor:
         """Elastic energies and every probe contact, in one pass over the interactions."""
         bead_e = string_e = other_e = 0.0
         rows = []                                   # probe id, overlap, normal force, kn, contact point
-        for i in O.interactions:
-            if not i.isReal:
-                continue
-            ph = i.phys
+        nodes, probe = self.nodes, self.probe
+        # the real interactions in the container's order, each wrapper attribute read once: a sample's
+        # pass costs about 7 us per contact in attribute reads (10 ms at default), and the same sums
+        for i in O.interactions.all(True):
+            id1, id2, ph = i.id1, i.id2, i.phys
             fn = ph.normalForce.norm()
-            if i.id1 in self.nodes and i.id2 in self.nodes:
-                string_e += 0.5 * fn * fn / ph.kn
+            kn = ph.kn
+            if id1 in nodes and id2 in nodes:
+                string_e += 0.5 * fn * fn / kn
                 continue
             fs = ph.shearForce.norm()
-            e = 0.5 * fn * fn / ph.kn + (0.5 * fs * fs / ph.ks if ph.ks > 0 else 0.0)
-            if i.id1 in self.probe or i.id2 in self.probe:
+            ks = ph.ks
+            e = 0.5 * fn * fn / kn + (0.5 * fs * fs / ks if ks > 0 else 0.0)
+            if id1 in probe or id2 in probe:
                 bead_e += e
-                cp = i.geom.contactPoint
-                rows.append((i.id1 if i.id1 in self.probe else i.id2, i.geom.penetrationDepth, fn, ph.kn,
-                             cp[0], cp[1], cp[2]))
+                g = i.geom
+                cp = g.contactPoint
+                rows.append((id1 if id1 in probe else id2, g.penetrationDepth, fn, kn, cp[0], cp[1], cp[2]))
             else:
                 other_e += e
         probes = np.array(rows, dtype=float).reshape(-1, 7)
