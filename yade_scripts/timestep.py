@@ -179,9 +179,9 @@ def contacts_omega(beam: Beam) -> float:
             owner[bid] = b.clumpId if b.isClumpMember else bid
         return owner[bid]
 
-    # one pass over the real interactions: up to three (body, weight) parts per contact (each wrapper
-    # attribute read once: at default resolution the pass and the assembly below cost 65 ms a call, a
-    # tenth of a sample's steps, before they were written so)
+    # one pass over the real interactions: up to three (body, weight) parts per contact, each wrapper attribute
+    # read once.  The reads are the cost: at default resolution a call takes about 33 ms (best of 15, 40 deg at
+    # rest, 1344 contacts), as it did with a loop per body for the assembly; 13-15 ms at fast (15-16 before)
     bodies, weights, cps, nrm, kn, ks = [], [], [], [], [], []
     for i in O.interactions.all(True):
         id1, id2, g, ph = i.id1, i.id2, i.geom, i.phys
