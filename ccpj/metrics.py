@@ -174,7 +174,7 @@ def force_at_max_displacement(curve: Curve) -> float:
     near = d >= d_max - END_FIT_FRACTION * max(d_max, 0.0)
     if near.sum() < 3 or np.ptp(d[near]) <= 0:
         return float(f[-1])
-    slope, at_max = np.polyfit(d[near] - d_max, f[near], 1)
+    _slope, at_max = np.polyfit(d[near] - d_max, f[near], 1)
     return float(at_max)
 
 
