@@ -129,43 +129,6 @@ class DofMap:
             k += len(m)
 
 
-def _jacobian(dofs: DofMap, bodies: np.ndarray, weights: np.ndarray, dirs: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """J (rows x free dofs): row r is the stretch rate of a spring along dirs[r] at points[r] per unit velocity
-    of the bodies[r, p] it joins, each with weight weights[r, p] (a body id of -1: no part; a body without free
-    dofs, the base bead, the anchor or the indenter, adds nothing).  A rigid body contributes [d, (p - x) x d]
-    on its free (v, w), a string node d on its free v.  The entries are added in the order of the parts, so J
-    is the one the per-body loop of 17 December built, to the bit."""
-    ids = sorted(dofs.col)
-    lut = np.full(max(max(ids), int(bodies.max())) + 2, -1)
-    lut[ids] = np.arange(len(ids))
-    colmap = np.full((len(ids), 6), -1)
-    rigid = np.zeros(len(ids), dtype=bool)
-    pos = np.zeros((len(ids), 3))
-    for j, bid in enumerate(ids):
-        c0, free, rigid[j] = dofs.col[bid]
-        colmap[j, free] = c0 + np.arange(len(free))
-        pos[j] = vec3(O.bodies[bid].state.pos)
-    rows, cols, vals = [], [], []
-    for part in range(bodies.shape[1]):
-        b = bodies[:, part]
-        jj = np.where(b >= 0, lut[np.maximum(b, 0)], -1)
-        on = np.flatnonzero(jj >= 0)
-        jj, d, w = jj[on], dirs[on], weights[on, part]
-        vec = np.zeros((len(on), 6))
-        vec[:, :3] = d
-        rg = rigid[jj]
-        vec[rg, 3:] = np.cross(points[on][rg] - pos[jj[rg]], d[rg])
-        cm = colmap[jj]
-        for k in range(6):
-            sel = cm[:, k] >= 0
-            rows.append(on[sel])
-            cols.append(cm[sel, k])
-            vals.append(w[sel] * vec[sel, k])
-    J = np.zeros((len(dirs), dofs.n))
-    np.add.at(J, (np.concatenate(rows), np.concatenate(cols)), np.concatenate(vals))
-    return J
-
-
 def contacts_omega(beam: Beam) -> float:
     """omega_max of the assembled system of the contacts present (rule ``contacts``), rad/s."""
     dofs = DofMap(beam)
@@ -181,7 +144,8 @@ def contacts_omega(beam: Beam) -> float:
 
     # one pass over the real interactions: up to three (body, weight) parts per contact, each wrapper attribute
     # read once.  The reads are the cost: at default resolution a call takes about 33 ms (best of 15, 40 deg at
-    # rest, 1344 contacts), as it did with a loop per body for the assembly; 13-15 ms at fast (15-16 before)
+    # rest, 1344 contacts), the per-body assembly below a few of them (assembled from index arrays instead, it
+    # was no faster)
     bodies, weights, cps, nrm, kn, ks = [], [], [], [], [], []
     for i in O.interactions.all(True):
         id1, id2, g, ph = i.id1, i.id2, i.geom, i.phys
@@ -210,7 +174,17 @@ def contacts_omega(beam: Beam) -> float:
     stiff = np.concatenate([kn, ks, ks])
     dirs = np.vstack([nrm, t1, t2])                       # row r: contact r % m, direction r // m
     cp3 = np.vstack([cps, cps, cps])
-    J = _jacobian(dofs, np.tile(bodies, (3, 1)), np.tile(weights, (3, 1)), dirs, cp3)
+    J = np.zeros((3 * m, dofs.n))
+    for part in range(3):
+        for bid in np.unique(bodies[:, part]):
+            if bid not in dofs.col:
+                continue
+            c0, free, rigid = dofs.col[int(bid)]
+            sel = np.flatnonzero(np.tile(bodies[:, part] == bid, 3))
+            w = np.tile(weights[:, part], 3)[sel][:, None]
+            d = dirs[sel]
+            full = np.hstack([d, np.cross(cp3[sel] - np.array(O.bodies[int(bid)].state.pos), d)]) if rigid else d
+            J[np.ix_(sel, range(c0, c0 + len(free)))] += w * full[:, free]
     keep = stiff > 0
     K = J[keep].T @ (stiff[keep, None] * J[keep])
     Linv = np.linalg.inv(np.linalg.cholesky(dofs.mass))
