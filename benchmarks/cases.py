@@ -23,15 +23,16 @@ from ccpj.io import read_run_record  # noqa: E402
 PY = "/usr/bin/python3.11"
 
 
-def run_case(name: str, overrides: list[str], runs: Path, force: bool = False, threads: int = 1) -> dict:
+def run_case(name: str, overrides: list[str], runs: Path, force: bool = False, threads: int = 1,
+             env: dict | None = None) -> dict:
     """One case; returns {"name", "status", "record", "metrics", "skipped", "wall_s"}.  Run by the
     sweeps' case runner (sweep/case.py): skipped when done for this configuration, and locked while it
     runs, so that two benchmark processes reaching one case never write into one folder (two
     string_laws.py runs did, 16 December); its log is RUNS/<case>/log.txt.  ``threads``: YADE's OpenMP
-    threads (1 when cases run two at a time)."""
+    threads (1 when cases run two at a time); ``env``: more environment for the run."""
     from sweep.case import run_case as run_one
     t = time.time()
-    row = run_one(str(ROOT), PY, name, list(overrides), None, str(runs / name), force, threads)
+    row = run_one(str(ROOT), PY, name, list(overrides), None, str(runs / name), force, threads, env)
     rec = read_run_record(runs / name)
     status = rec.get("status", "missing") if not row["failure"].startswith("exit") else "failed"
     return {"name": name, "status": status, "record": rec or {"failure": row["failure"]},

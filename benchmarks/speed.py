@@ -1,9 +1,11 @@
-"""Issue 10, item 5: wall time of the bending cycle with the numerics before issue 10
+"""Issue 10, item 5: wall time of the bending cycle with the numerics and stepping before issue 10
 (time step 0.3 of the grounded bound, beads at their true mass, string pulled at
-200 mm/s) against today's defaults (0.7 of the contacts' own critical step, beads
-mass-scaled x2, 1000 mm/s; yade_scripts/timestep.py), on the same cases in the same
+200 mm/s, YADE's C++ log on while stepping) against today's defaults (0.7 of the contacts'
+own critical step, beads mass-scaled x2, 1000 mm/s, yade_scripts/timestep.py; the log off
+while stepping, yade_scripts/yade_env.py _BoostLogCore), on the same cases in the same
 run, and the ratio.  Both use today's model and code (probes, skirts, string,
-samples), so the ratio is the numerics' alone; targets: default cycle <= 5 min and
+samples), so the ratio is the numerics' and the stepping's alone (the log does not change
+the physics: the curve is identical to the bit); targets: default cycle <= 5 min and
 >= 4x faster, fast <= 40 s.
 
     /usr/bin/python3.11 benchmarks/speed.py [--resolution default] [--angles 40 90] [--runs runs/speed]
@@ -37,6 +39,7 @@ from ccpj.io import read_run_record  # noqa: E402
 
 BASELINE = ["numerics.timestep_rule=grounded_bound", "numerics.timestep_safety=0.3",
             "numerics.bead_density_scale=1", "numerics.pretension_speed_mm_s=200"]
+BASELINE_ENV = {"CCPJ_YADE_LOG": "1"}        # YADE's debug log on while stepping, as before issue 10
 TARGET_S = {"fast": 40.0, "default": 300.0, "fine": float("inf")}
 
 
@@ -68,19 +71,21 @@ def main() -> int:
 
     def runner(name, over):
         return (run_at_commit(tree, name, over, args.runs) if name in at_commit
-                else run_case(name, over, args.runs, force=True, threads=threads.get(name, 1)))
+                else run_case(name, over, args.runs, force=True, threads=threads.get(name, 1),
+                              env=BASELINE_ENV if name.endswith("_before") else None))
     # the commit's cases first (they are the longest); timings: never from the cache
     res = run_cases({**at_commit, **cases}, args.runs, runner=runner, workers=1 if args.alone else 2)
     ok = True
     print(f"\n{'case':<22}{'status':>8}{'threads':>8}{'wall s':>9}{'steps':>9}{'steps/s':>9}{'dt s':>10}"
-          f"{'E_app':>8}{'eta':>8}")
+          f"{'E_app':>8}{'eta':>8}  YADE log")
     for name, r in res.items():
         rec = r["record"]
         m = r["metrics"] or {}
         print(f"{name:<22}{r['status']:>8}{rec.get('omp_threads', threads.get(name, 1)):>8}"
               f"{rec.get('wall_time_s', float('nan')):9.0f}{rec.get('steps', 0):9d}"
               f"{rec.get('steps', 0) / max(rec.get('wall_time_s', 1), 1e-9):9.0f}{rec.get('dt_s', float('nan')):10.3g}"
-              f"{m.get('apparent_bending_modulus_MPa', float('nan')):8.1f}{m.get('loss_factor', float('nan')):8.3f}")
+              f"{m.get('apparent_bending_modulus_MPa', float('nan')):8.1f}{m.get('loss_factor', float('nan')):8.3f}"
+              f"  {rec.get('yade_log', 'on (before it was recorded)')}")
     for a in args.angles:
         b, n = res[f"a{a}_{args.resolution}_before"], res[f"a{a}_{args.resolution}_now"]
         if b["status"] != "ok" or n["status"] != "ok":

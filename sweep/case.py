@@ -21,9 +21,10 @@ from __future__ import annotations
 
 
 def run_case(root: str, python: str, name: str, overrides: list, base_config, out: str, force: bool,
-             threads: int = 1) -> dict:
+             threads: int = 1, env: dict | None = None) -> dict:
     """Run (or skip) one case; returns its result row: name, status, skipped, wall time, failure, metrics.
-    ``threads``: YADE's OpenMP threads (1: cases share the machine, two at a time on two cores)."""
+    ``threads``: YADE's OpenMP threads (1: cases share the machine, two at a time on two cores); ``env``:
+    more environment for the run (benchmarks/speed.py: CCPJ_YADE_LOG=1 for the stepping before issue 10)."""
     import fcntl
     import os
     import shutil
@@ -68,7 +69,7 @@ def run_case(root: str, python: str, name: str, overrides: list, base_config, ou
                 cmd += ["--set", o]
             if shutil.which("setpriv"):
                 cmd = ["setpriv", "--pdeathsig", "KILL"] + cmd
-            env = dict(os.environ, OMP_NUM_THREADS=str(int(threads)))
+            env = dict(os.environ, **(env or {}), OMP_NUM_THREADS=str(int(threads)))
             t0 = time.time()
             with open(out_dir / "log.txt", "w") as log:
                 rc = subprocess.call(cmd, stdout=log, stderr=subprocess.STDOUT, env=env, cwd=root,

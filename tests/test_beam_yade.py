@@ -133,3 +133,40 @@ def test_every_probe_touches_one_facet_at_rest(cli):
     assert hist["male_tip_edge"] == {"1": TIP_RING_PROBES * (out["beads"] - 1)}, hist
     for role, h in hist.items():
         assert set(h) <= {"0", "1"} and h.get("1", 0) > 0, (role, h)
+
+
+LOG_PROBE = """
+import sys
+sys.path.insert(0, "yade_scripts")
+import yade_env, yade.log
+print("available", yade_env._LOG_CORE.available, flush=True)
+with yade_env.yade_log_off():
+    print("-- inside", flush=True)
+    yade.log.testAllLevels()
+print("-- after", flush=True)
+yade.log.testAllLevels()
+"""
+
+
+def test_yade_log_is_off_while_stepping_and_back_after(cli):
+    # YADE's C++ log costs ~40 % of a step (yade_env._BoostLogCore): it is off inside yade_log_off only
+    res = cli("-c", LOG_PROBE, env={"CCPJ_YADE_LOG": "0"})
+    assert res.returncode == 0, res.stderr[-500:]
+    out = res.stdout + res.stderr
+    assert "available True" in out
+    # C++ writes to its own stream: what it printed is counted, not placed
+    assert out.count("LOG_3_WARN") == 1 and out.count("LOG_2_ERROR") == 1
+
+
+def test_the_log_switch_does_not_change_the_curve(cli, tmp_path):
+    # the same 1 mm 90 deg cycle on one thread with YADE's log on and off: the curve to the bit
+    runs = {}
+    for name, env in (("off", {"CCPJ_YADE_LOG": "0"}), ("on", {"CCPJ_YADE_LOG": "1"})):
+        out = tmp_path / name
+        res = cli("yade_scripts/run_test.py", "--test", "bending", "--out", out, *FAST, "--set", "bead.cone_angle_deg=90",
+                  "--set", "test.max_displacement_mm=1", threads=1, env=env)
+        assert res.returncode == 0, res.stderr[-500:]
+        runs[name] = (out / "curve.csv").read_bytes()
+        rec = json.loads((out / "run.json").read_text())
+        assert rec["yade_log"] == ("off while stepping" if name == "off" else "on (CCPJ_YADE_LOG)")
+    assert runs["off"] == runs["on"]

@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from yade_env import O, rotation_matrix, vec3, wrapper
+from yade_env import O, rotation_matrix, vec3, wrapper, yade_log_off
 
 from ccpj.cli import SimulationError
 from beam_assembly import GRAVITY, Beam
@@ -320,12 +320,13 @@ class BeamTest:
         n, f_sum, x_sum, body, ax = max(1, int(steps)), 0.0, 0.0, self.driven, self.axis
         string = self.string
         driven = O.bodies[body].state
-        for _ in range(n):
-            x_sum += driven.pos[ax]
-            O.step()
-            if string is not None:
-                string.update()
-            f_sum += O.forces.f(body)[ax]
+        with yade_log_off():        # YADE's debug log costs ~40 % of a step (yade_env._BoostLogCore)
+            for _ in range(n):
+                x_sum += driven.pos[ax]
+                O.step()
+                if string is not None:
+                    string.update()
+                f_sum += O.forces.f(body)[ax]
         if not all(math.isfinite(x) for x in O.bodies[self.beam.tip_id].state.pos):
             raise SimulationError("tip bead position is not finite (numerical blow-up)")
         v = self.mon.max_bead_speed()

@@ -28,7 +28,7 @@ from pathlib import Path
 _SCRIPT = __file__ if __file__.endswith("run_test.py") else sys.argv[0]
 sys.path.insert(0, str(Path(_SCRIPT).resolve().parent))
 import yade_env  # noqa: E402  (sets up sys.path and imports yade)
-from yade_env import O, ROOT, yade_version  # noqa: E402
+from yade_env import O, ROOT, yade_log_state, yade_version  # noqa: E402
 
 import pandas as pd  # noqa: E402
 
@@ -146,6 +146,7 @@ def main(argv=None) -> int:
     record.update({"config": cfg, "config_hash": C.config_hash(cfg), "model_version": C.MODEL_VERSION,
                    "yade_version": yade_version(),
                    "git_commit": git_commit(), "python": sys.version.split()[0], "omp_threads": O.numThreads,
+                   "yade_log": yade_log_state(),
                    "loss_factor_convention": "W_D/(pi*W_S)"})
     if samples is not None:
         write_csv(out / "curve.csv", pd.DataFrame([s.__dict__ for s in samples]))

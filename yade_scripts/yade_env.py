@@ -1,6 +1,8 @@
 """Make ``import yade`` work both under the ``yade`` launcher and in plain
 /usr/bin/python3.11 (tests, notebooks): Debian's dist-packages link to yade
 points to a folder that does not exist (yade-facts.md)."""
+import contextlib
+import ctypes
 import os
 import sys
 from pathlib import Path
@@ -30,6 +32,69 @@ import yade  # noqa: E402,F401
 from yade import wrapper, utils  # noqa: E402,F401
 
 O = wrapper.Omega()
+
+
+class _BoostLogCore:
+    """Switch YADE's C++ log (Boost.Log's core) off and on.
+
+    Why: Debian's YADE is built with its debug messages compiled in, and Ig2_Facet_Sphere_ScGeom::go, the
+    functor of every bead contact, opens a LOG_DEBUG record on each call, real contact or near one.  Boost.Log
+    then takes a lock, builds the record's attribute set and runs YADE's per-class filter (a std::map lookup
+    by class name) before it drops the message: perf, fast 90 deg cycle, 17 December 2026, model version 8,
+    one thread: 21 % of the run's time under that functor's logger, and 0.66 against 0.41 ms a step with the
+    core on and off (three times each, 3000 steps of the jammed beam at rest).  With the core off,
+    Boost.Log returns at its first test of core::open_record.  The physics does not see it: the curve is
+    identical to the bit (tests/test_beam_yade.py).  What it costs: YADE's own warnings while the steps run are
+    not printed; the project's checks (energy books, bead speed, overlap, bore) still stop a bad run, and
+    CCPJ_YADE_LOG=1 in the environment keeps the log on.  The core is reached through its C++ symbols
+    (ctypes): where they are missing (another Boost), ``available`` is False and nothing changes."""
+
+    def __init__(self):
+        self.available = False
+        self._core = None
+        try:
+            path = next((line.split()[-1] for line in open("/proc/self/maps") if "libboost_log.so" in line), None)
+            if path is None:
+                return
+            lib = ctypes.CDLL(path)
+            get = lib._ZN5boost3log11v2_mt_posix4core3getEv          # static shared_ptr<core> core::get()
+            get.argtypes, get.restype = [ctypes.c_void_p], None      # (the shared_ptr is returned through a hidden pointer)
+            self._set = lib._ZN5boost3log11v2_mt_posix4core19set_logging_enabledEb
+            self._set.argtypes, self._set.restype = [ctypes.c_void_p, ctypes.c_bool], ctypes.c_bool
+            self._shared_ptr = (ctypes.c_void_p * 2)()               # held: the core stays alive (it is a singleton)
+            get(ctypes.byref(self._shared_ptr))
+            self._core = self._shared_ptr[0]
+            self.available = bool(self._core)
+        except (OSError, AttributeError):
+            self.available = False
+
+    def set_enabled(self, enabled: bool) -> bool:
+        """Returns whether the log was on before."""
+        return bool(self._set(self._core, enabled)) if self.available else True
+
+
+_LOG_CORE = _BoostLogCore()
+YADE_LOG_IN_STEPS = os.environ.get("CCPJ_YADE_LOG", "0") not in ("", "0")
+
+
+def yade_log_state() -> str:
+    """What the run record says of YADE's C++ log while the steps run."""
+    if YADE_LOG_IN_STEPS:
+        return "on (CCPJ_YADE_LOG)"
+    return "off while stepping" if _LOG_CORE.available else "on (Boost.Log core not reachable)"
+
+
+@contextlib.contextmanager
+def yade_log_off():
+    """YADE's C++ log off for the steps inside (see _BoostLogCore), back as it was after."""
+    if YADE_LOG_IN_STEPS or not _LOG_CORE.available:
+        yield
+        return
+    was = _LOG_CORE.set_enabled(False)
+    try:
+        yield
+    finally:
+        _LOG_CORE.set_enabled(was)
 
 
 def vec3(v) -> tuple:
