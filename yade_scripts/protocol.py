@@ -320,7 +320,7 @@ class BeamTest:
         n, f_sum, x_sum, body, ax = max(1, int(steps)), 0.0, 0.0, self.driven, self.axis
         string = self.string
         driven = O.bodies[body].state
-        with yade_log_off():        # YADE's debug log costs ~40 % of a step (yade_env._BoostLogCore)
+        with yade_log_off():        # YADE's debug log costs 30-40 % of a step (yade_env._BoostLogCore)
             for _ in range(n):
                 x_sum += driven.pos[ax]
                 O.step()
