@@ -8,7 +8,10 @@ add it and show the gap shrink.
 2. Calibrate each candidate effect within its bounds with few runs: the model
    at GRID_POINTS values of its key (ends and middle; log-spaced for a
    modulus), for every condition, plus the model as it stands (the effect's
-   off value); each feature interpolated in the key by a
+   off value).  A grid value whose runs fail (the beam cannot hold it: a
+   seating gap the full beam sags under at rest) is halved towards the
+   nearest value that ran, FEASIBLE_HALVINGS times, so that a candidate is
+   not judged by its off value alone.  Each feature interpolated in the key by a
    polynomial through those runs (the surrogate); the key's value that
    minimises chi^2 on the surrogate; a verifying run there, which joins the
    surrogate, REFINE times for the REFINE_TOP candidates whose surrogate
@@ -53,6 +56,7 @@ ALPHA = 0.01
 GRID_POINTS = 3
 REFINE = 3             # verifying runs at the surrogate's minimum, each one refitting the surrogate
 REFINE_TOP = 2         # ... for the leading candidates only (the others cannot win)
+FEASIBLE_HALVINGS = 2  # rounds of halving a failed grid value towards the values that ran
 MARGIN_NONE = 10.0
 MARGIN_RUNNER = 6.0
 DENSE = 401
@@ -137,12 +141,38 @@ def _propose(effect, evaluated: list, measured: dict) -> float | None:
     return mid
 
 
+def _ran(f: dict) -> bool:
+    return all(x is not None for x in f.values())
+
+
+def _toward_feasible(effect, evaluated: list) -> list[float]:
+    """Values to run in place of grid values whose runs failed: for each failed value next to the values
+    that ran (no other failed value between), the midpoint between it and the nearest value that ran, on
+    the effect's calibration scale.  None when nothing ran or nothing failed."""
+    ran = [_u(effect, v) for v, f in evaluated if _ran(f)]
+    failed = [_u(effect, v) for v, f in evaluated if not _ran(f)]
+    done = [_u(effect, v) for v, _ in evaluated]
+    span = _u(effect, effect.bounds[1]) - _u(effect, effect.bounds[0])
+    out = []
+    for u in failed:
+        if not ran:
+            break
+        near = min(ran, key=lambda r: abs(r - u))
+        if any(min(near, u) < w < max(near, u) for w in failed):
+            continue
+        mid_u = 0.5 * (u + near)
+        mid = float(f"{(math.exp(mid_u) if effect.log_scale else mid_u):.4g}")
+        if all(abs(_u(effect, mid) - x) > 0.002 * span for x in done + [_u(effect, m) for m in out]):
+            out.append(mid)
+    return out
+
+
 def runs_needed(n_conditions: int, n_effects: int, grid_points: int, max_effects: int = 1) -> int:
     """Model runs at most: the model as it stands, every candidate's grid and the leaders' verifying runs;
     with a second effect, the same again for the other candidates on top of the first, and the first's
     calibration again with the second in place."""
-    def stage(k: int) -> int:
-        return grid_points * k + REFINE * min(REFINE_TOP, k)
+    def stage(k: int) -> int:       # (a halving round runs at most two values an effect: one each side)
+        return grid_points * k + 2 * FEASIBLE_HALVINGS * k + REFINE * min(REFINE_TOP, k)
     one = n_conditions * (1 + stage(n_effects))
     if max_effects < 2 or n_effects < 2:
         return one
@@ -175,6 +205,15 @@ def _calibrate(conditions, effects, model, measured: dict, fixed: list[str], gri
         off = offs[e.name]
         if all(abs(off - v) > 1e-12 for v, _ in evaluated[e.name]):
             evaluated[e.name].append((off, dict(base_by_cond)))
+    # a grid value the beam cannot hold says nothing of the values between it and those that ran
+    for _ in range(FEASIBLE_HALVINGS if effects else 0):
+        retry = [(e, v) for e in effects for v in _toward_feasible(e, evaluated[e.name])]
+        if not retry:
+            break
+        vf = iter(model.evaluate([(c, fixed + e.overrides(v)) for e, v in retry for c in conditions],
+                                 label.split("+")[0] + " feasible"))
+        for e, v in retry:
+            evaluated[e.name].append((v, {c.name: next(vf) for c in conditions}))
     # refinement: the leading candidates get a verifying run at the surrogate's minimum, REFINE times
     for _ in range(REFINE if effects else 0):
         lead = sorted(effects, key=lambda e: surrogate_chi2(e, evaluated[e.name], measured))[:REFINE_TOP]

@@ -282,3 +282,43 @@ def test_forward_selection_names_no_pair_for_a_change_no_pair_makes():
                                                                   "residual_displacement_mm": 1.6}),
                 EF.select(FORMULA_EFFECTS), FormulaModel(), progress=lambda m: None)
     assert res["verdict"] != "explained" and res["named_effects"] == [], (res["reason"], res["ranking"])
+
+
+class SagModel(FormulaModel):
+    """The formulas with a seating gap: it softens the start (E_app down, residual travel up), and the
+    beam cannot hold a gap above 0.04 mm (its runs fail, as the full 11-bead beam's are refused at rest
+    above about 0.025-0.05 mm)."""
+    HOLDS_MM = 0.04
+
+    def features(self, cond, overrides):
+        cfg = self.config(cond, overrides)
+        g = C.get(cfg, "bead.seating_gap_mm")
+        if g > self.HOLDS_MM:
+            return None
+        f = super().features(cond, overrides)
+        f["apparent_bending_modulus_MPa"] *= 1 - 6 * g
+        f["residual_displacement_mm"] += 6 * g
+        return f
+
+
+def test_a_failed_grid_value_is_halved_towards_the_values_that_ran():
+    from discrepancy import workflow as W
+    from discrepancy.measured import Condition
+    conds = []
+    for name, angle in (("a40", 40), ("a90", 90)):
+        c = Condition(name, Path("."), {"bead.cone_angle_deg": angle})
+        f = SagModel(["bead.seating_gap_mm=0.025"]).features(c, [])
+        c.summary = {k: (v, 0.02 * abs(v)) for k, v in f.items()}
+        conds.append(c)
+    effects = EF.select(["bead_friction", "bead_modulus", "initial_misalignment"])
+    # the grid of the gap is 0.05 and 0.1 mm (0, its off value, is the model as it stands): both fail
+    assert [v for v in EF.LIBRARY["initial_misalignment"].grid(W.GRID_POINTS) if v > 0] == [0.05, 0.1]
+    res = W.run(conds, effects, SagModel(), progress=lambda m: None)
+    row = next(r for r in res["ranking"] if r["name"] == "initial_misalignment")
+    assert 0.025 in row["values_run"] and all(v <= SagModel.HOLDS_MM or v in (0.05, 0.1) for v in row["values_run"])
+    assert res["verdict"] == "explained" and res["named_effect"] == "initial_misalignment", (res["reason"], res["ranking"])
+    assert res["parameters"]["bead.seating_gap_mm"]["value"] == pytest.approx(0.025, abs=0.005)
+    # halving: the failed value next to those that ran, towards the nearest of them; none when none ran
+    e = EF.LIBRARY["initial_misalignment"]
+    assert W._toward_feasible(e, [(0.0, {"a": {}}), (0.05, {"a": None}), (0.1, {"a": None})]) == [0.025]
+    assert W._toward_feasible(e, [(0.05, {"a": None}), (0.1, {"a": None})]) == []
