@@ -205,15 +205,20 @@ def _calibrate(conditions, effects, model, measured: dict, fixed: list[str], gri
         off = offs[e.name]
         if all(abs(off - v) > 1e-12 for v, _ in evaluated[e.name]):
             evaluated[e.name].append((off, dict(base_by_cond)))
+
+    def run_values(pairs, what):
+        """Each (effect, value) for every condition, in one batch, into ``evaluated``."""
+        vf = iter(model.evaluate([(c, fixed + e.overrides(v)) for e, v in pairs for c in conditions],
+                                 label.split("+")[0] + " " + what))
+        for e, v in pairs:
+            evaluated[e.name].append((v, {c.name: next(vf) for c in conditions}))
+
     # a grid value the beam cannot hold says nothing of the values between it and those that ran
     for _ in range(FEASIBLE_HALVINGS if effects else 0):
         retry = [(e, v) for e in effects for v in _toward_feasible(e, evaluated[e.name])]
         if not retry:
             break
-        vf = iter(model.evaluate([(c, fixed + e.overrides(v)) for e, v in retry for c in conditions],
-                                 label.split("+")[0] + " feasible"))
-        for e, v in retry:
-            evaluated[e.name].append((v, {c.name: next(vf) for c in conditions}))
+        run_values(retry, "feasible")
     # refinement: the leading candidates get a verifying run at the surrogate's minimum, REFINE times
     for _ in range(REFINE if effects else 0):
         lead = sorted(effects, key=lambda e: surrogate_chi2(e, evaluated[e.name], measured))[:REFINE_TOP]
@@ -221,10 +226,7 @@ def _calibrate(conditions, effects, model, measured: dict, fixed: list[str], gri
         proposals = [(e, v) for e, v in proposals if v is not None]
         if not proposals:
             break
-        vf = iter(model.evaluate([(c, fixed + e.overrides(v)) for e, v in proposals for c in conditions],
-                                 label.split("+")[0] + " verify"))
-        for e, v in proposals:
-            evaluated[e.name].append((v, {c.name: next(vf) for c in conditions}))
+        run_values(proposals, "verify")
     for e in effects:
         runs_used = len(conditions) * len(evaluated[e.name])
         scored = [(v, f) for v, f in evaluated[e.name] if math.isfinite(_chi2_of(f, measured))]
