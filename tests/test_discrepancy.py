@@ -307,7 +307,7 @@ def test_a_failed_grid_value_is_halved_towards_the_values_that_ran():
     conds = []
     for name, angle in (("a40", 40), ("a90", 90)):
         c = Condition(name, Path("."), {"bead.cone_angle_deg": angle})
-        f = SagModel(["bead.seating_gap_mm=0.025"]).features(c, [])
+        f = SagModel(["bead.seating_gap_mm=0.031"]).features(c, [])
         c.summary = {k: (v, 0.02 * abs(v)) for k, v in f.items()}
         conds.append(c)
     effects = EF.select(["bead_friction", "bead_modulus", "initial_misalignment"])
@@ -317,7 +317,7 @@ def test_a_failed_grid_value_is_halved_towards_the_values_that_ran():
     row = next(r for r in res["ranking"] if r["name"] == "initial_misalignment")
     assert 0.025 in row["values_run"] and all(v <= SagModel.HOLDS_MM or v in (0.05, 0.1) for v in row["values_run"])
     assert res["verdict"] == "explained" and res["named_effect"] == "initial_misalignment", (res["reason"], res["ranking"])
-    assert res["parameters"]["bead.seating_gap_mm"]["value"] == pytest.approx(0.025, abs=0.005)
+    assert res["parameters"]["bead.seating_gap_mm"]["value"] == pytest.approx(0.031, abs=0.004)
     # halving: the failed value next to those that ran, towards the nearest of them; none when none ran
     e = EF.LIBRARY["initial_misalignment"]
     assert W._toward_feasible(e, [(0.0, {"a": {}}), (0.05, {"a": None}), (0.1, {"a": None})]) == [0.025]
