@@ -34,7 +34,9 @@ HIDDEN = {
     "hidden_bead_modulus": ["bead.youngs_modulus_GPa=1.2"],
     "hidden_edge_radius": ["bead.edge_radius_mm=0.6"],
     "hidden_string_hysteresis": ["string.axial_law=hysteretic", "string.loss_factor=0.15"],
-    "hidden_misalignment": ["bead.seating_gap_mm=0.025"],     # 0.05 mm: the full beam sags 0.84-1.5 mm at rest, refused
+    # 0.05 mm: the full beam sags 0.84-1.5 mm at rest, refused; 0.02, not 0.025: the workflow halves a refused grid
+    # value (0.05) towards the off value (0), and 0.025 would be a point it runs anyway
+    "hidden_misalignment": ["bead.seating_gap_mm=0.02"],
     "negative_control": [],
 }
 # Table S2 (40 deg beads, 50 N): the experiment's apparent bending modulus and loss factor
