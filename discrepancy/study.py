@@ -32,8 +32,11 @@ CONDITIONS = [("a40_50N", ["bead.cone_angle_deg=40", "test.pretension_N=50"]),
 HIDDEN = {
     "hidden_bead_friction": ["friction.bead_bead=0.22"],
     "hidden_bead_modulus": ["bead.youngs_modulus_GPa=1.2"],
-    "hidden_edge_radius": ["bead.edge_radius_mm=0.6"],
-    "hidden_string_hysteresis": ["string.axial_law=hysteretic", "string.loss_factor=0.15"],
+    # off the calibration grids' own points (GRID_POINTS = 3: edge radius 0.02 / 0.61 / 1.2 mm, string loss factor
+    # 0 / 0.15 / 0.3; until 17 December the hidden values were 0.6 mm and 0.15, on or next to a grid point, which
+    # the workflow runs anyway)
+    "hidden_edge_radius": ["bead.edge_radius_mm=0.45"],
+    "hidden_string_hysteresis": ["string.axial_law=hysteretic", "string.loss_factor=0.11"],
     # 0.05 mm: the full beam sags 0.84-1.5 mm at rest, refused; 0.02, not 0.025: the workflow halves a refused grid
     # value (0.05) towards the off value (0), and 0.025 would be a point it runs anyway
     "hidden_misalignment": ["bead.seating_gap_mm=0.02"],
