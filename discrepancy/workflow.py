@@ -168,11 +168,11 @@ def _toward_feasible(effect, evaluated: list) -> list[float]:
 
 
 def runs_needed(n_conditions: int, n_effects: int, grid_points: int, max_effects: int = 1) -> int:
-    """Model runs at most: the model as it stands, every candidate's grid and the leaders' verifying runs;
+    """Model runs planned: the model as it stands, every candidate's grid and the leaders' verifying runs;
     with a second effect, the same again for the other candidates on top of the first, and the first's
     calibration again with the second in place."""
-    def stage(k: int) -> int:       # (a halving round runs at most two values an effect: one each side)
-        return grid_points * k + 2 * FEASIBLE_HALVINGS * k + REFINE * min(REFINE_TOP, k)
+    def stage(k: int) -> int:
+        return grid_points * k + REFINE * min(REFINE_TOP, k)
     one = n_conditions * (1 + stage(n_effects))
     if max_effects < 2 or n_effects < 2:
         return one
@@ -281,7 +281,8 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
     effect be added by forward selection when the first, named by the rule, leaves a significant gap."""
     measured = {c.name: measured_features(c.curves, c.summary, model.config(c)) for c in conditions}
     progress(f"discrepancy: {len(conditions)} condition(s), {len(effects)} candidate(s), "
-             f"{runs_needed(len(conditions), len(effects), grid_points, max_effects)} model runs at most")
+             f"{runs_needed(len(conditions), len(effects), grid_points, max_effects)} model runs planned "
+             f"(and up to {2 * FEASIBLE_HALVINGS} more a candidate and condition where grid values fail)")
     base, ranking1, candidates = _calibrate(conditions, effects, model, measured, [], grid_points,
                                             "baseline+calibration")
     for c, f in zip(conditions, base):
