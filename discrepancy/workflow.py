@@ -148,7 +148,7 @@ def _ran(f: dict) -> bool:
 def _toward_feasible(effect, evaluated: list) -> list[float]:
     """Values to run in place of grid values whose runs failed: for each failed value next to the values
     that ran (no other failed value between), the midpoint between it and the nearest value that ran, on
-    the effect's calibration scale.  None when nothing ran or nothing failed."""
+    the effect's calibration scale.  Empty when nothing ran or nothing failed."""
     ran = [_u(effect, v) for v, f in evaluated if _ran(f)]
     failed = [_u(effect, v) for v, f in evaluated if not _ran(f)]
     done = [_u(effect, v) for v, _ in evaluated]
