@@ -72,8 +72,13 @@ def _u(effect, v):
     return math.log(v) if effect.log_scale else v
 
 
+def _ran(feats_by_cond: dict) -> bool:
+    """Every condition's run of a point gave features (None: the run failed)."""
+    return all(f is not None for f in feats_by_cond.values())
+
+
 def _chi2_of(feats_by_cond: dict, measured: dict) -> float:
-    if any(f is None for f in feats_by_cond.values()):
+    if not _ran(feats_by_cond):
         return float("inf")
     return chi2({cn: compare(measured[cn], f) for cn, f in feats_by_cond.items()})[0]
 
@@ -141,22 +146,18 @@ def _propose(effect, evaluated: list, measured: dict) -> float | None:
     return mid
 
 
-def _ran(f: dict) -> bool:
-    return all(x is not None for x in f.values())
-
-
 def _toward_feasible(effect, evaluated: list) -> list[float]:
     """Values to run in place of grid values whose runs failed: for each failed value next to the values
     that ran (no other failed value between), the midpoint between it and the nearest value that ran, on
     the effect's calibration scale.  Empty when nothing ran or nothing failed."""
     ran = [_u(effect, v) for v, f in evaluated if _ran(f)]
     failed = [_u(effect, v) for v, f in evaluated if not _ran(f)]
+    if not ran:
+        return []
     done = [_u(effect, v) for v, _ in evaluated]
     span = _u(effect, effect.bounds[1]) - _u(effect, effect.bounds[0])
     out = []
     for u in failed:
-        if not ran:
-            break
         near = min(ran, key=lambda r: abs(r - u))
         if any(min(near, u) < w < max(near, u) for w in failed):
             continue
