@@ -5,7 +5,8 @@
 Hidden-effect cases: measured data made by the full 11-bead beam (40 and 90
 deg, 50 N, 20 mm) with one effect hidden at a stated value, three repeats with
 5 % scatter (discrepancy/synthetic.py), then the workflow with every
-candidate; the negative control hides nothing.  The seed's case: Table S2 (40
+candidate; the negative control hides nothing, and one case hides two effects (for forward
+selection).  The seed's case: Table S2 (40
 deg, 50 N: E_app 229.9 MPa, loss factor 0.54, no std given, so the default 5 %
 applies) as a summary-only condition.  Writes OUT/<case>/ (the measured folder
 and the workflow's output) and OUT/study.csv, one row per case: hidden change,
@@ -41,6 +42,10 @@ HIDDEN = {
     # value (0.05) towards the off value (0), and 0.025 would be a point it runs anyway
     "hidden_misalignment": ["bead.seating_gap_mm=0.02"],
     "negative_control": [],
+    # two effects at once, for forward selection on the model itself (off the grids: friction 0.05 / 0.2 / 0.35,
+    # modulus 0.25 / 0.79 / 2.5 GPa); on the reduced beam of the tests (0.25 and 0.9 GPa, 17 December 2026) it
+    # named bead_friction, then bead_modulus on top: 0.2345 and 0.785 GPa
+    "hidden_friction_and_modulus": ["friction.bead_bead=0.25", "bead.youngs_modulus_GPa=0.95"],
 }
 # Table S2 (40 deg beads, 50 N): the experiment's apparent bending modulus and loss factor
 TABLE_S2 = {"apparent_bending_modulus_MPa": 229.9, "loss_factor": 0.54}
