@@ -292,7 +292,10 @@ def main(argv=None) -> int:
     sweeps = args.sweeps or args.runs / "sweeps"
     disc = args.discrepancy or args.runs / "discrepancy"
     axial, laws = args.runs / "axial", args.runs / "string_laws"
-    runs = load_runs(args.runs, skip=[sweeps, disc, axial, laws])
+    # run_all.sh --quick writes its fast-resolution runs to RUNS/quick and reports them on their own: in the
+    # main report they would sit beside the default-resolution runs of the same cases
+    quick = args.runs / "quick"
+    runs = load_runs(args.runs, skip=[sweeps, disc, axial, laws, quick])
     print(f"report: {write_report(runs, args.out, sweeps, disc, axial, laws)} ({len(runs)} runs"
           + (f", sweeps of {sweeps}" if sweeps.is_dir() else "") + ")")
     return 0

@@ -33,6 +33,7 @@ def test_metrics_and_report_from_run_folders(tmp_path, cli):
     runs = tmp_path / "runs"
     a = fake_run(runs, "bending_a40_50N", 40)
     fake_run(runs, "bending_a90_50N", 90, status="failed")
+    fake_run(runs / "quick", "bending_a40_50N", 40)     # run_all.sh --quick's own runs: not in this report
     res = cli("postprocess/metrics.py", a)
     assert res.returncode == 0, res.stderr
     m = json.loads((a / "metrics.json").read_text())
