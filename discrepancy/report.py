@@ -53,8 +53,13 @@ def figure_condition(result, cond, model, out: Path, after_overrides) -> str:
     return name
 
 
+def _with_unit(value: float, unit: str) -> str:
+    """0.1095 for a dimensionless value (unit "-"), 0.02 mm otherwise."""
+    return f"{value:.4g}" if unit in ("", "-") else f"{value:.4g} {unit}"
+
+
 def _ranking_table(ranking: list) -> str:
-    rk = pd.DataFrame([{"candidate": r["name"], "parameters": ", ".join(f"{k} = {v['value']:.4g} {v['unit']}"
+    rk = pd.DataFrame([{"candidate": r["name"], "parameters": ", ".join(f"{k} = {_with_unit(v['value'], v['unit'])}"
                                                                          for k, v in r["parameters"].items()),
                         "chi2": r["chi2"], "BIC": r["bic"], "gap norm": r["gap_norm"], "runs": r["runs"]}
                        for r in ranking])
@@ -74,8 +79,9 @@ def write_report(result: dict, conditions, model, out: Path) -> Path:
              f"<p>gap norm (RMS z) before {result['gap_norm_before']:.3g}, after {result['gap_norm_after']:.3g} "
              f"(shrink {result['shrink']:.1%}); measured data {html.escape(result['measured_folder'])}</p>"]
     for key, p in result["parameters"].items():
-        parts.append(f"<p>calibrated ({html.escape(p['effect'])}): <b>{html.escape(key)} = {p['value']:.4g} "
-                     f"{html.escape(p['unit'])}</b> (bounds {p['bounds'][0]:g} to {p['bounds'][1]:g})</p>")
+        parts.append(f"<p>calibrated ({html.escape(p['effect'])}): <b>{html.escape(key)} = "
+                     f"{html.escape(_with_unit(p['value'], p['unit']))}</b> (bounds {p['bounds'][0]:g} to "
+                     f"{p['bounds'][1]:g})</p>")
     parts.append("<h2>Ranking (BIC = chi2 + k ln n)</h2>" + _ranking_table(result["ranking"]))
     if "second_stage" in result:
         st = result["second_stage"]
