@@ -299,6 +299,11 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
     named, parameters, gaps_after, reason = [], {}, gaps_before, ""
     if not sig_before:
         verdict, reason = "no significant discrepancy", f"chi2 {s0:.3g} over {n:.3g} features: p = {p_before:.3g} >= {ALPHA}"
+        # what the data lean towards, said but not claimed: a user with few repeats may want more of them
+        leader = ranking[0]
+        if leader["name"] != "no effect":
+            values = ", ".join(f"{k} = {v['value']:.4g}" for k, v in leader["parameters"].items())
+            reason += f"; the ranking's leader, {leader['name']} ({values}), is not claimed"
     else:
         best_r, d_none, d_runner = _lead(ranking, "no effect")
         if best_r is None:

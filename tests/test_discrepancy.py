@@ -322,3 +322,17 @@ def test_a_failed_grid_value_is_halved_towards_the_values_that_ran():
     e = EF.LIBRARY["initial_misalignment"]
     assert W._toward_feasible(e, [(0.0, {"a": {}}), (0.05, {"a": None}), (0.1, {"a": None})]) == [0.025]
     assert W._toward_feasible(e, [(0.05, {"a": None}), (0.1, {"a": None})]) == []
+
+
+def test_no_significant_discrepancy_still_says_what_the_data_lean_towards():
+    """A friction of 0.165 against the model's 0.15 stays inside the uncertainty of these data: nothing is
+    named, and the reason says which candidate leads the ranking (a user may want more repeats)."""
+    from discrepancy import workflow as W
+    res = W.run(formula_conditions(["friction.bead_bead=0.165"]), EF.select(FORMULA_EFFECTS), FormulaModel(),
+                progress=lambda m: None)
+    assert res["verdict"] == "no significant discrepancy" and res["named_effects"] == [], res["reason"]
+    assert res["ranking"][0]["name"] == "bead_friction", res["ranking"]
+    assert "the ranking's leader, bead_friction (friction.bead_bead = " in res["reason"] and "not claimed" in res["reason"]
+    # with no lean at all, nothing is said of a leader
+    none = W.run(formula_conditions([]), EF.select(FORMULA_EFFECTS), FormulaModel(), progress=lambda m: None)
+    assert none["verdict"] == "no significant discrepancy" and "leader" not in none["reason"], none["reason"]
