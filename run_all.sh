@@ -9,7 +9,8 @@
 #                               (installs Debian's chromium if it is missing)
 #   ./run_all.sh --no-sweeps    skip the seed's parametric sweeps (sweep/tables/, on Dask)
 #   ./run_all.sh --no-discrepancy  skip the discrepancy workflow's study (hidden effects, Table S2;
-#                               about 1-1.5 h at fast resolution from a fresh cache; not part of --quick)
+#                               about 2-2.5 h at fast resolution from a fresh cache: eight cases, the
+#                               two-effect one about 40 min of it; not part of --quick)
 # The sweeps run every row of sweep/tables/*.csv at default resolution (hours
 # on 2 cores); --quick runs the rows marked quick at fast resolution.
 set -uo pipefail
