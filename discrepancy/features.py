@@ -119,6 +119,30 @@ def curve_features(curve: Curve, cfg: dict) -> dict:
     return {k: float(v) for k, v in out.items() if v is not None and math.isfinite(v)}
 
 
+def read_as(model: Curve, measured: Curve) -> Curve:
+    """The model's curve as the instrument of ``measured`` read it: each branch interpolated at the travels
+    where the measured curve has its samples (clamped to the model's range).  Features read from a few
+    samples near a turnaround depend on where they fall: the model's 1 mm tensile cycle rises by 0.3 N over
+    the first 8 um of its unloading, which a record sampled every 0.02 mm cannot see, and its unloading
+    stiffness came out 1.74 N/mm from the model's own samples against 1.08 N/mm from the same curve at the
+    measured travels (18 December 2026), a false gap of z = 5.4."""
+    parts_d, parts_f, parts_p = [], [], []
+    for loading, name in ((True, "loading"), (False, "unloading")):
+        mask = measured.loading if loading else ~measured.loading
+        at = measured.displacement[mask]
+        if not len(at):
+            continue
+        dm, fm = model.branch(loading)
+        if len(dm) < 2:
+            continue
+        order = np.argsort(dm, kind="stable")
+        parts_d.append(at)
+        parts_f.append(np.interp(at, dm[order], fm[order]))
+        parts_p.append(np.full(len(at), name))
+    return Curve.from_arrays(np.concatenate(parts_d), np.concatenate(parts_f), np.concatenate(parts_p),
+                             what="model read at the measured travels")
+
+
 def measured_features(curves: list[Curve], summary: dict, cfg: dict) -> dict:
     """feature -> (value, sigma) of a measured condition; the summary's value wins for the quantities it gives."""
     per_curve = [curve_features(c, cfg) for c in curves]

@@ -7,7 +7,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from ccpj import config as C
-from discrepancy.features import curve_features
+from ccpj.metrics import Curve
+from discrepancy.features import curve_features, read_as
 from discrepancy.measured import Condition
 from sweep.runner import Job, run_jobs
 from sweep.table import Case
@@ -44,18 +45,20 @@ class Model:
         results = run_jobs(list(unique.values()), self.client, progress=self.progress)
         by_hash = dict(zip(unique, results))
         out = []
-        for job, cfg in zip(jobs, cfgs):
+        for (cond, _), job, cfg in zip(points, jobs, cfgs):
             res = by_hash[job.case.name]
             self.runs[job.case.name] = str(job.out)
             if res.get("status") != "ok":
                 out.append(None)
                 continue
-            out.append(run_features(job.out, cfg))
+            out.append(run_features(job.out, cfg, cond.curves[0] if cond.curves else None))
         return out
 
 
-def run_features(folder: Path, cfg: dict) -> dict:
+def run_features(folder: Path, cfg: dict, like: Curve | None = None) -> dict:
+    """Features of a model run's curve; with ``like`` (a measured repeat: the first of its condition) read
+    at that record's travels, as its instrument would have read the model (discrepancy.features.read_as)."""
     from postprocess.metrics import read_csv
     curve = read_csv(Path(folder) / "curve.csv", "displacement_mm", "force_N", phase_col="phase")
-    return curve_features(curve, cfg)
+    return curve_features(read_as(curve, like) if like is not None else curve, cfg)
 

@@ -104,6 +104,38 @@ def test_features_toe_and_sampling():
     assert a == pytest.approx(b, rel=0.02)
 
 
+def test_the_model_is_read_at_the_measured_travels():
+    """A 1 mm tensile-like cycle whose unloading rises by 0.3 N over its first 8 um (as the model's does) and
+    then falls at 1.5 N/mm.  A record sampled every 0.02 mm has no sample inside the rise, so its slope over
+    the top 10 % of the unloading (-0.15 N/mm) is not that of the dense samples (0.68 N/mm).  Read at the
+    record's travels, the model gives the record's value."""
+    from discrepancy.features import curve_features, read_as
+    from ccpj.metrics import Curve
+    cfg = C.load(overrides=["test.type=tensile"])
+
+    def cycle(up, down):
+        rise = np.interp(down, [1e-3 - 8e-6, 1e-3], [0.3, 0.0])
+        fall = 50 + 52e3 * up
+        return np.concatenate([up, down]), np.concatenate([fall, 50 + 52 + rise - 1.5e3 * (1e-3 - down)])
+
+    dense_d, dense_f = cycle(np.linspace(0, 1e-3, 400), np.concatenate([np.linspace(1e-3, 0.99e-3, 40),
+                                                                        np.linspace(0.99e-3, 0, 200)[1:]]))
+    n_up = 400
+    model = Curve.from_arrays(dense_d, dense_f, ["loading"] * n_up + ["unloading"] * (len(dense_d) - n_up))
+    grid = np.linspace(0, 1e-3, 51)
+    rec_d, rec_f = cycle(grid, grid[::-1][1:])
+    record = Curve.from_arrays(rec_d, rec_f)
+    own = curve_features(model, cfg)["unloading_stiffness_N_per_mm"]
+    measured = curve_features(record, cfg)["unloading_stiffness_N_per_mm"]
+    read = curve_features(read_as(model, record), cfg)["unloading_stiffness_N_per_mm"]
+    assert read == pytest.approx(measured, rel=0.02)
+    assert abs(own - measured) > 0.2 * abs(measured), (own, measured)
+    # the branches keep their travels and every loading feature is the record's
+    again = read_as(model, record)
+    assert np.array_equal(again.displacement, record.displacement) and again.loading.sum() == record.loading.sum()
+    assert curve_features(again, cfg)["peak_force_N"] == pytest.approx(curve_features(record, cfg)["peak_force_N"])
+
+
 # ------------------------------------------------------------------ the proof on hidden effects
 
 @pytest.fixture(scope="module")
