@@ -11,7 +11,9 @@ to where the force first reaches 50 % of it meets F = 0, from the first loading 
 straight from the origin, positive for a soft start, negative for a stiff one).
 Curve features: the loading and the unloading force at 10, 20, ..., 100 % of
 the travel; each set weighs as one feature in the gap (they are ten readings
-of one curve, strongly correlated).
+of one curve, strongly correlated).  The model's curve is read at the travels
+of the condition's first measured record before any of this (read_as), so
+that both sides are sampled alike.
 
 Uncertainty of a measured feature (its sigma), the first that applies:
 * the scatter (standard deviation, ddof = 1) of its value over the repeats,
