@@ -114,9 +114,9 @@ def test_the_model_is_read_at_the_measured_travels():
     cfg = C.load(overrides=["test.type=tensile"])
 
     def cycle(up, down):
-        rise = np.interp(down, [1e-3 - 8e-6, 1e-3], [0.3, 0.0])
-        fall = 50 + 52e3 * up
-        return np.concatenate([up, down]), np.concatenate([fall, 50 + 52 + rise - 1.5e3 * (1e-3 - down)])
+        rise = np.interp(down, [1e-3 - 8e-6, 1e-3], [0.3, 0.0])      # 0.3 N below the top 8 um
+        load = 50 + 52e3 * up
+        return np.concatenate([up, down]), np.concatenate([load, 50 + 52 + rise - 1.5e3 * (1e-3 - down)])
 
     dense_d, dense_f = cycle(np.linspace(0, 1e-3, 400), np.concatenate([np.linspace(1e-3, 0.99e-3, 40),
                                                                         np.linspace(0.99e-3, 0, 200)[1:]]))
