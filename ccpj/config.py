@@ -156,6 +156,18 @@ SCHEMA: tuple[Param, ...] = (
           "issue 10 (200 until then; the string's waves run at ~190 m/s, the pull slows over its last 20 %)",
           "top speed of the string end while it is pulled to the pretension (not part of the measured cycle)",
           bounds=_POS),
+    Param("numerics.liftoff_slow_zone_mm", float, 2.0, "mm",
+          "issue 10, item 3: the 40 deg default residual travel (50 N) was 0.527 / 0.544 / 0.546 mm at 50 / 25 / "
+          "12.5 mm/s, the last 2-3 mm of unloading coming down in small slips; with its last 2 mm at half speed "
+          "0.547 mm, and 0.548 with the indenter speed halved (+0.19 %), E_app and the loop unchanged (runs/v11, "
+          "18 December)",
+          "the last stretch of the unloading stroke (at most a tenth of the stroke) is run at "
+          "numerics.liftoff_speed_fraction of the indenter speed", bounds=_NONNEG),
+    Param("numerics.liftoff_speed_fraction", float, 0.5, "-",
+          "issue 10, item 3 (as numerics.liftoff_slow_zone_mm: half speed there is the quarter-speed cycle's "
+          "residual within 0.1 %)",
+          "indenter speed in numerics.liftoff_slow_zone_mm, as a fraction of test.indenter_speed_mm_s",
+          bounds=(0.0, 1.0, False, True)),
     Param("numerics.max_energy_drift", float, 0.1, "-",
           "issue 10 (a guard against blow-ups, which grow by orders of magnitude; a 20 mm cycle's books close within 0.4 %)",
           "a run stops when its energy books' residual exceeds this fraction of the indenter's loading work "
@@ -411,7 +423,10 @@ def to_toml(cfg: dict) -> str:
 # 8: the outer cylinder's facets under the indenter: an odd number, the middle one centred on the top, so that the
 #    indenter presses on a horizontal facet (ccpj/contact_layout.py outer_sector_facets); until 7 the top facet was
 #    tilted by a quarter segment and pushed the tip sideways (the fast 90 deg loop 0.84 -> 0.42 mJ).
-MODEL_VERSION = 8
+# 9: the last 2 mm of the unloading stroke at half the indenter speed (numerics.liftoff_slow_zone_mm,
+#    numerics.liftoff_speed_fraction): the 40 deg residual travel is read there, and at full speed it sat 3.6 %
+#    below its slow limit (halving the speed moved it +3.24 %).
+MODEL_VERSION = 9
 
 
 def config_hash(cfg: dict) -> str:
@@ -458,6 +473,8 @@ class SI:
     resolution: str
     edge_probe_radius: float      # m
     pretension_speed: float       # m/s
+    liftoff_slow_zone: float      # m
+    liftoff_speed_fraction: float
     bead_density_scale: float
     string_density_scale: float
     overlap_ratio_floor: float    # m
@@ -488,7 +505,8 @@ def si(cfg: dict) -> SI:
         indenter_offset=t["indenter_offset_mm"] * mm, indenter_speed=t["indenter_speed_mm_s"] * mm,
         gravity=t["gravity"], unload=t["unload"],
         resolution=n["resolution"], edge_probe_radius=n["edge_probe_radius_mm"] * mm,
-        pretension_speed=n["pretension_speed_mm_s"] * mm, bead_density_scale=n["bead_density_scale"],
+        pretension_speed=n["pretension_speed_mm_s"] * mm, liftoff_slow_zone=n["liftoff_slow_zone_mm"] * mm,
+        liftoff_speed_fraction=n["liftoff_speed_fraction"], bead_density_scale=n["bead_density_scale"],
         string_density_scale=n["string_density_scale"], overlap_ratio_floor=n["overlap_ratio_floor_mm"] * mm,
         max_overlap_to_half_space=n["max_overlap_to_half_space"],
         max_overlap_to_probe_radius=n["max_overlap_to_probe_radius"], max_energy_drift=n["max_energy_drift"],

@@ -474,11 +474,15 @@ class BeamTest:
     def strokes(self, d_max: float, speed: float, sample_every: float, base: dict) -> list[Sample]:
         """Move the driven body d_max out along its direction and back (test.unload), with
         quarter-cosine speed ramps over the first and last RAMP of each stroke, sampling every
-        ``sample_every`` of travel."""
+        ``sample_every`` of travel.  The unloading stroke's last numerics.liftoff_slow_zone_mm (at most a
+        tenth of the stroke) runs at numerics.liftoff_speed_fraction of the speed: there the beam comes back
+        down in small slips and the residual travel is read, and at full speed the beam lags the indenter
+        (40 deg, default: the residual 3.6 % below its slow limit; half speed over the last 2 mm reaches it)."""
         body = O.bodies[self.driven]
         x0 = body.state.pos[self.axis]
         self._sample("loading", 0.0, base, 0.0)
         ramp = min(0.5e-3, 0.1 * d_max)
+        slow_zone = min(self.si.liftoff_slow_zone, 0.1 * d_max)
         wall0, last_report = time.time(), 0.0
         vtk_next = 0.0
         strokes = (("loading", 1.0), ("unloading", -1.0)) if self.si.unload else (("loading", 1.0),)
@@ -490,8 +494,9 @@ class BeamTest:
                     break
                 done = d if sign > 0 else d_max - d
                 edge = min(done, togo)
-                v = speed * max(0.05, math.sin(0.5 * math.pi * edge / ramp)) if edge < ramp else speed
-                n = max(1, int(round(sample_every / speed / O.dt)))      # O.dt may have been lowered
+                cruise = speed * self.si.liftoff_speed_fraction if sign < 0 and togo < slow_zone else speed
+                v = cruise * max(0.05, math.sin(0.5 * math.pi * edge / ramp)) if edge < ramp else cruise
+                n = max(1, int(round(sample_every / cruise / O.dt)))     # O.dt may have been lowered
                 # The stroke's last sample takes up what is left when less than half a sample would remain:
                 # a load cell averages over its sample interval, and a remainder of a few steps read the
                 # force of one instant of vibration (the fast 90 deg F(20 mm) came out 2.93 N between
