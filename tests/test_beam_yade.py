@@ -106,6 +106,24 @@ def test_energy_books_close(short_cycle_90):
     assert abs(eb["residual_fraction_of_loading_work"]) < 0.005
 
 
+def test_the_unloading_slows_over_its_last_stretch(short_cycle_90):
+    """numerics.liftoff_slow_zone_mm (at most a tenth of the stroke: 0.1 mm of this 1 mm one) runs at
+    numerics.liftoff_speed_fraction (0.5) of the speed.  The loading and the unloading strokes end alike
+    (the same speed ramp, the same last sample taking up what is left), so the slow zone shows as the
+    unloading's last 0.1 mm taking longer than the loading's: 1.77 times here, 0.90 with the zone set to 0."""
+    import numpy as np
+    res, out = short_cycle_90
+    assert res.returncode == 0
+    c = pd.read_csv(out / "curve.csv")
+    load, unload = c[c.phase == "loading"], c[c.phase == "unloading"]
+    d_l, t_l = load.displacement_mm.to_numpy(), load.time_s.to_numpy()
+    d_u, t_u = np.r_[d_l[-1], unload.displacement_mm], np.r_[t_l[-1], unload.time_s]
+    zone = 0.1 * 1.0
+    loading_end = t_l[-1] - np.interp(d_l[-1] - zone, d_l, t_l)
+    unloading_end = t_u[-1] - np.interp(-zone, -d_u, t_u)      # travel falls on the way back
+    assert unloading_end / loading_end > 1.5, (loading_end, unloading_end)
+
+
 @pytest.mark.parametrize("angle", ["40"])
 def test_the_contacts_time_step_is_the_real_stability_limit(cli, angle):
     """timestep.py's omega_max from the contacts present: 0.95 of 2 / omega_max stays at rest,
