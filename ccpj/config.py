@@ -156,16 +156,16 @@ SCHEMA: tuple[Param, ...] = (
           "issue 10 (200 until then; the string's waves run at ~190 m/s, the pull slows over its last 20 %)",
           "top speed of the string end while it is pulled to the pretension (not part of the measured cycle)",
           bounds=_POS),
-    Param("numerics.liftoff_slow_zone_mm", float, 2.0, "mm",
-          "issue 10, item 3: the 40 deg default residual travel (50 N) was 0.527 / 0.544 / 0.546 mm at 50 / 25 / "
-          "12.5 mm/s, the last 2-3 mm of unloading coming down in small slips; with its last 2 mm at half speed "
-          "0.547 mm, and 0.548 with the indenter speed halved (+0.19 %), E_app and the loop unchanged (runs/v11, "
-          "18 December)",
-          "the last stretch of the unloading stroke (at most a tenth of the stroke) is run at "
-          "numerics.liftoff_speed_fraction of the indenter speed", bounds=_NONNEG),
+    Param("numerics.liftoff_slow_zone_mm", float, 0.0, "mm",
+          "issue 10, item 3 (off: model version 8; README design note). On at 2 mm (as version 9 had it, 18 "
+          "December, with an abrupt entry): the 40 deg default residual travel (50 N) went 0.527 -> 0.547 mm, "
+          "0.548 with the indenter speed halved (+0.19 %, +3.24 % without), E_app and the loop unchanged",
+          "the last stretch of the unloading stroke (at most a tenth of the stroke) run at "
+          "numerics.liftoff_speed_fraction of the indenter speed, entered over the end ramp's length with a "
+          "smooth blend (ccpj/stroke.py); 0 = off", bounds=_NONNEG),
     Param("numerics.liftoff_speed_fraction", float, 0.5, "-",
-          "issue 10, item 3 (as numerics.liftoff_slow_zone_mm: half speed there is the quarter-speed cycle's "
-          "residual within 0.1 %)",
+          "issue 10, item 3 (half speed over the last 2 mm gave the quarter-speed cycle's 40 deg residual "
+          "within 0.2 %)",
           "indenter speed in numerics.liftoff_slow_zone_mm, as a fraction of test.indenter_speed_mm_s",
           bounds=(0.0, 1.0, False, True)),
     Param("numerics.max_energy_drift", float, 0.1, "-",
@@ -423,10 +423,10 @@ def to_toml(cfg: dict) -> str:
 # 8: the outer cylinder's facets under the indenter: an odd number, the middle one centred on the top, so that the
 #    indenter presses on a horizontal facet (ccpj/contact_layout.py outer_sector_facets); until 7 the top facet was
 #    tilted by a quarter segment and pushed the tip sideways (the fast 90 deg loop 0.84 -> 0.42 mJ).
-# 9: the last 2 mm of the unloading stroke at half the indenter speed (numerics.liftoff_slow_zone_mm,
-#    numerics.liftoff_speed_fraction): the 40 deg residual travel is read there, and at full speed it sat 3.6 %
-#    below its slow limit (halving the speed moved it +3.24 %).
-MODEL_VERSION = 9
+# (A version 9 of 18 December 2026 ran the unloading's last 2 mm at half speed, entered abruptly: a spike in
+#  the 40 deg unloading at 2 mm.  It is withdrawn: numerics.liftoff_slow_zone_mm is off by default, and with it
+#  off the cycle is version 8's to the bit.)
+MODEL_VERSION = 8
 
 
 def config_hash(cfg: dict) -> str:

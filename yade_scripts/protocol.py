@@ -34,6 +34,7 @@ from yade_env import O, rotation_matrix, vec3, wrapper, yade_log_off
 from ccpj.cli import SimulationError
 from beam_assembly import GRAVITY, Beam
 from ccpj.contact_layout import GUIDE_INSET, plane_strain_modulus
+from ccpj.stroke import cruise_speed, stroke_speed
 from ccpj.half_space import InfluenceCache, approach_per_joint, merge_probe_contacts
 from ccpj.material_damping import newton_damping
 from string_elements import StringElements, needs_string_update
@@ -473,11 +474,10 @@ class BeamTest:
 
     def strokes(self, d_max: float, speed: float, sample_every: float, base: dict) -> list[Sample]:
         """Move the driven body d_max out along its direction and back (test.unload), with
-        quarter-cosine speed ramps over the first and last RAMP of each stroke, sampling every
-        ``sample_every`` of travel.  The unloading stroke's last numerics.liftoff_slow_zone_mm (at most a
-        tenth of the stroke) runs at numerics.liftoff_speed_fraction of the speed: there the beam comes back
-        down in small slips and the residual travel is read, and at full speed the beam lags the indenter
-        (40 deg, default: the residual 3.6 % below its slow limit; half speed over the last 2 mm reaches it)."""
+        the speed of ccpj.stroke.stroke_speed (quarter-sine ramps over the first and last RAMP of each
+        stroke; the unloading stroke's last numerics.liftoff_slow_zone_mm, at most a tenth of the stroke, at
+        numerics.liftoff_speed_fraction of the speed, entered smoothly), sampling every ``sample_every`` of
+        travel."""
         body = O.bodies[self.driven]
         x0 = body.state.pos[self.axis]
         self._sample("loading", 0.0, base, 0.0)
@@ -493,9 +493,8 @@ class BeamTest:
                 if togo <= 1e-9 * max(1.0, d_max * 1e3):
                     break
                 done = d if sign > 0 else d_max - d
-                edge = min(done, togo)
-                cruise = speed * self.si.liftoff_speed_fraction if sign < 0 and togo < slow_zone else speed
-                v = cruise * max(0.05, math.sin(0.5 * math.pi * edge / ramp)) if edge < ramp else cruise
+                v = stroke_speed(speed, done, togo, sign < 0, ramp, slow_zone, self.si.liftoff_speed_fraction)
+                cruise = cruise_speed(speed, togo, sign < 0, ramp, slow_zone, self.si.liftoff_speed_fraction)
                 n = max(1, int(round(sample_every / cruise / O.dt)))     # O.dt may have been lowered
                 # The stroke's last sample takes up what is left when less than half a sample would remain:
                 # a load cell averages over its sample interval, and a remainder of a few steps read the
