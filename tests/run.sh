@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The test command: installs what is missing, then runs the whole suite
-# (reduced resolutions; 15.1 minutes here on 2 cores alone, 17 December 2026, model version 8, see README).
+# (reduced resolutions; about 15 minutes here on 2 cores alone, model version 8, see README).
 #   bash tests/run.sh            all tests
 #   bash tests/run.sh -k mesh    any pytest arguments
 set -euo pipefail
