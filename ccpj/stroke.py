@@ -5,8 +5,8 @@ Each stroke starts and ends with a quarter-sine ramp over ``ramp`` of travel (fr
 speed: a stroke never waits at zero speed).  The unloading stroke's last ``slow_zone`` runs at
 ``slow_fraction`` of the speed, entered over a further ``ramp`` of travel with a sin^2 blend, whose
 slope is zero at both ends: an abrupt step down from the speed to its fraction jolted the indenter's
-contact (model version 9 of 18 December 2026 had one: a spike of +0.5 N in one sample of the 40 deg
-unloading at 2.0 mm, 1.1 -> 1.6 N).
+contact (model version 9 of 18 December 2026 had one: one sample of the 40 deg unloading jumped out at
+1.93 mm, 1.09 -> 1.41 -> 0.92 N).
 """
 from __future__ import annotations
 
@@ -28,11 +28,15 @@ def cruise_speed(speed: float, togo: float, unloading: bool, ramp: float, slow_z
     return speed * (1.0 - (1.0 - slow_fraction) * blend)
 
 
-def stroke_speed(speed: float, done: float, togo: float, unloading: bool, ramp: float,
-                 slow_zone: float = 0.0, slow_fraction: float = 1.0) -> float:
-    """Speed (m/s) with ``done`` travelled and ``togo`` left of the stroke (m)."""
-    cruise = cruise_speed(speed, togo, unloading, ramp, slow_zone, slow_fraction)
+def end_ramp(cruise: float, done: float, togo: float, ramp: float) -> float:
+    """``cruise`` (m/s) through the stroke's end ramps, with ``done`` travelled and ``togo`` left (m)."""
     edge = min(done, togo)
     if edge < ramp:
         return cruise * max(MIN_FRACTION, math.sin(0.5 * math.pi * edge / ramp))
     return cruise
+
+
+def stroke_speed(speed: float, done: float, togo: float, unloading: bool, ramp: float,
+                 slow_zone: float = 0.0, slow_fraction: float = 1.0) -> float:
+    """Speed (m/s) with ``done`` travelled and ``togo`` left of the stroke (m)."""
+    return end_ramp(cruise_speed(speed, togo, unloading, ramp, slow_zone, slow_fraction), done, togo, ramp)

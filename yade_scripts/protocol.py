@@ -34,7 +34,7 @@ from yade_env import O, rotation_matrix, vec3, wrapper, yade_log_off
 from ccpj.cli import SimulationError
 from beam_assembly import GRAVITY, Beam
 from ccpj.contact_layout import GUIDE_INSET, plane_strain_modulus
-from ccpj.stroke import cruise_speed, stroke_speed
+from ccpj.stroke import cruise_speed, end_ramp
 from ccpj.half_space import InfluenceCache, approach_per_joint, merge_probe_contacts
 from ccpj.material_damping import newton_damping
 from string_elements import StringElements, needs_string_update
@@ -474,7 +474,7 @@ class BeamTest:
 
     def strokes(self, d_max: float, speed: float, sample_every: float, base: dict) -> list[Sample]:
         """Move the driven body d_max out along its direction and back (test.unload), with
-        the speed of ccpj.stroke.stroke_speed (quarter-sine ramps over the first and last RAMP of each
+        the speed of ccpj.stroke (quarter-sine ramps over the first and last RAMP of each
         stroke; the unloading stroke's last numerics.liftoff_slow_zone_mm, at most a tenth of the stroke, at
         numerics.liftoff_speed_fraction of the speed, entered smoothly), sampling every ``sample_every`` of
         travel."""
@@ -493,8 +493,8 @@ class BeamTest:
                 if togo <= 1e-9 * max(1.0, d_max * 1e3):
                     break
                 done = d if sign > 0 else d_max - d
-                v = stroke_speed(speed, done, togo, sign < 0, ramp, slow_zone, self.si.liftoff_speed_fraction)
                 cruise = cruise_speed(speed, togo, sign < 0, ramp, slow_zone, self.si.liftoff_speed_fraction)
+                v = end_ramp(cruise, done, togo, ramp)
                 n = max(1, int(round(sample_every / cruise / O.dt)))     # O.dt may have been lowered
                 # The stroke's last sample takes up what is left when less than half a sample would remain:
                 # a load cell averages over its sample interval, and a remainder of a few steps read the
