@@ -156,13 +156,19 @@ SCHEMA: tuple[Param, ...] = (
           "issue 10 (200 until then; the string's waves run at ~190 m/s, the pull slows over its last 20 %)",
           "top speed of the string end while it is pulled to the pretension (not part of the measured cycle)",
           bounds=_POS),
-    Param("numerics.liftoff_slow_zone_mm", float, 0.0, "mm",
-          "issue 10, item 3 (off: model version 8; README design note). On at 2 mm (as version 9 had it, 18 "
-          "December, with an abrupt entry): the 40 deg default residual travel (50 N) went 0.527 -> 0.547 mm, "
-          "0.548 with the indenter speed halved (+0.19 %, +3.24 % without), E_app and the loop unchanged",
+    Param("numerics.liftoff_slow_zone_mm", float, 2.0, "mm",
+          "issue 10, item 3 (model version 10; README design note): without it the 40 deg default residual "
+          "travel (50 N) moved +3.2 % when the indenter speed was halved (0.527 -> 0.544 mm); with the last "
+          "2 mm at half speed it is 0.549 mm at the full speed, E_app, the loop and F(20 mm) unchanged",
           "the last stretch of the unloading stroke (at most a tenth of the stroke) run at "
-          "numerics.liftoff_speed_fraction of the indenter speed, entered over the end ramp's length with a "
+          "numerics.liftoff_speed_fraction of the indenter speed, entered over numerics.liftoff_blend_mm with a "
           "smooth blend (ccpj/stroke.py); 0 = off", bounds=_NONNEG),
+    Param("numerics.liftoff_blend_mm", float, 1.0, "mm",
+          "issue 10, item 3 (0.5 mm left a bump of 0.06 N at 2.3 mm in the 40 deg default unloading at 50 N "
+          "against the half-speed cycle; 1 and 2 mm follow it, the largest force change between samples over "
+          "1.5-4 mm 0.043 and 0.041 N, as the half-speed cycle's 0.042 N)",
+          "travel over which the unloading enters numerics.liftoff_slow_zone_mm (a sin^2 blend from the "
+          "indenter speed down to its fraction, ccpj/stroke.py; at most a tenth of the stroke)", bounds=_POS),
     Param("numerics.liftoff_speed_fraction", float, 0.5, "-",
           "issue 10, item 3 (half speed over the last 2 mm gave the quarter-speed cycle's 40 deg residual "
           "within 0.2 %)",
@@ -423,10 +429,13 @@ def to_toml(cfg: dict) -> str:
 # 8: the outer cylinder's facets under the indenter: an odd number, the middle one centred on the top, so that the
 #    indenter presses on a horizontal facet (ccpj/contact_layout.py outer_sector_facets); until 7 the top facet was
 #    tilted by a quarter segment and pushed the tip sideways (the fast 90 deg loop 0.84 -> 0.42 mJ).
-# (A version 9 of 18 December 2026 ran the unloading's last 2 mm at half speed, entered abruptly: a spike in
-#  the 40 deg unloading at 2 mm.  It is withdrawn: numerics.liftoff_slow_zone_mm is off by default, and with it
-#  off the cycle is version 8's to the bit.)
-MODEL_VERSION = 8
+# (9: a version of 18 December 2026 ran the unloading's last 2 mm at half speed, entered abruptly: a spike in
+#  the 40 deg unloading at 1.93 mm, 1.09 -> 1.41 -> 0.92 N.  It was withdrawn; its runs are not reused.)
+# 10: the unloading's last 2 mm at half speed (numerics.liftoff_slow_zone_mm, liftoff_speed_fraction), entered
+#    over 1 mm with a sin^2 blend (numerics.liftoff_blend_mm, ccpj/stroke.py): the 40 deg residual travel, read
+#    where the beam lifts off the indenter, moved +3.2 % when the speed was halved (default, 50 N).  With the
+#    slow zone set to 0 the cycle is version 8's to the bit.
+MODEL_VERSION = 10
 
 
 def config_hash(cfg: dict) -> str:
@@ -475,6 +484,7 @@ class SI:
     pretension_speed: float       # m/s
     liftoff_slow_zone: float      # m
     liftoff_speed_fraction: float
+    liftoff_blend: float          # m
     bead_density_scale: float
     string_density_scale: float
     overlap_ratio_floor: float    # m
@@ -506,7 +516,7 @@ def si(cfg: dict) -> SI:
         gravity=t["gravity"], unload=t["unload"],
         resolution=n["resolution"], edge_probe_radius=n["edge_probe_radius_mm"] * mm,
         pretension_speed=n["pretension_speed_mm_s"] * mm, liftoff_slow_zone=n["liftoff_slow_zone_mm"] * mm,
-        liftoff_speed_fraction=n["liftoff_speed_fraction"], bead_density_scale=n["bead_density_scale"],
+        liftoff_speed_fraction=n["liftoff_speed_fraction"], liftoff_blend=n["liftoff_blend_mm"] * mm, bead_density_scale=n["bead_density_scale"],
         string_density_scale=n["string_density_scale"], overlap_ratio_floor=n["overlap_ratio_floor_mm"] * mm,
         max_overlap_to_half_space=n["max_overlap_to_half_space"],
         max_overlap_to_probe_radius=n["max_overlap_to_probe_radius"], max_energy_drift=n["max_energy_drift"],

@@ -106,15 +106,14 @@ def test_energy_books_close(short_cycle_90):
     assert abs(eb["residual_fraction_of_loading_work"]) < 0.005
 
 
-def test_the_unloading_slows_over_its_last_stretch(cli, tmp_path):
-    """numerics.liftoff_slow_zone_mm (off by default; at most a tenth of the stroke: 0.1 mm of this 1 mm
+def test_the_unloading_slows_over_its_last_stretch(short_cycle_90):
+    """numerics.liftoff_slow_zone_mm (2 mm by default; at most a tenth of the stroke: 0.1 mm of this 1 mm
     one) runs at numerics.liftoff_speed_fraction (0.5) of the speed.  The loading and the unloading strokes
     end alike (the same speed ramp, the same last sample taking up what is left), so the slow zone shows as
-    the unloading's last 0.1 mm taking longer than the loading's: 1.77 times with the zone (entered abruptly,
-    18 December), 0.90 without it."""
+    the unloading's last 0.1 mm taking longer than the loading's: 1.77 times with the zone entered abruptly
+    (18 December), 0.90 without the zone."""
     import numpy as np
-    res, out = run(cli, tmp_path, "bead.cone_angle_deg=90", "test.max_displacement_mm=1",
-                   "numerics.liftoff_slow_zone_mm=2")
+    res, out = short_cycle_90
     assert res.returncode == 0, res.stderr[-800:]
     c = pd.read_csv(out / "curve.csv")
     load, unload = c[c.phase == "loading"], c[c.phase == "unloading"]

@@ -476,13 +476,14 @@ class BeamTest:
         """Move the driven body d_max out along its direction and back (test.unload), with
         the speed of ccpj.stroke (quarter-sine ramps over the first and last RAMP of each
         stroke; the unloading stroke's last numerics.liftoff_slow_zone_mm, at most a tenth of the stroke, at
-        numerics.liftoff_speed_fraction of the speed, entered smoothly), sampling every ``sample_every`` of
+        numerics.liftoff_speed_fraction of the speed, entered over numerics.liftoff_blend_mm), sampling every ``sample_every`` of
         travel."""
         body = O.bodies[self.driven]
         x0 = body.state.pos[self.axis]
         self._sample("loading", 0.0, base, 0.0)
         ramp = min(0.5e-3, 0.1 * d_max)
         slow_zone = min(self.si.liftoff_slow_zone, 0.1 * d_max)
+        blend = min(self.si.liftoff_blend, 0.1 * d_max)
         wall0, last_report = time.time(), 0.0
         vtk_next = 0.0
         strokes = (("loading", 1.0), ("unloading", -1.0)) if self.si.unload else (("loading", 1.0),)
@@ -493,7 +494,7 @@ class BeamTest:
                 if togo <= 1e-9 * max(1.0, d_max * 1e3):
                     break
                 done = d if sign > 0 else d_max - d
-                cruise = cruise_speed(speed, togo, sign < 0, ramp, slow_zone, self.si.liftoff_speed_fraction)
+                cruise = cruise_speed(speed, togo, sign < 0, blend, slow_zone, self.si.liftoff_speed_fraction)
                 v = end_ramp(cruise, done, togo, ramp)
                 n = max(1, int(round(sample_every / cruise / O.dt)))     # O.dt may have been lowered
                 # The stroke's last sample takes up what is left when less than half a sample would remain:
