@@ -476,8 +476,8 @@ class BeamTest:
         """Move the driven body d_max out along its direction and back (test.unload), with
         the speed of ccpj.stroke (quarter-sine ramps over the first and last RAMP of each
         stroke; the unloading stroke's last numerics.liftoff_slow_zone_mm, at most a tenth of the stroke, at
-        numerics.liftoff_speed_fraction of the speed, entered over numerics.liftoff_blend_mm), sampling every ``sample_every`` of
-        travel."""
+        numerics.liftoff_speed_fraction of the speed, entered over numerics.liftoff_blend_mm), sampling
+        every ``sample_every`` of travel."""
         body = O.bodies[self.driven]
         x0 = body.state.pos[self.axis]
         self._sample("loading", 0.0, base, 0.0)
