@@ -159,7 +159,8 @@ SCHEMA: tuple[Param, ...] = (
     Param("numerics.liftoff_slow_zone_mm", float, 2.0, "mm",
           "issue 10, item 3 (model version 10; README design note): without it the 40 deg default residual "
           "travel (50 N) moved +3.2 % when the indenter speed was halved (0.527 -> 0.544 mm); with the last "
-          "2 mm at half speed it is 0.549 mm at the full speed, E_app, the loop and F(20 mm) unchanged",
+          "2 mm at half speed it is 0.549 mm, and 0.547 with the speed halved (-0.35 %); E_app, the loop and "
+          "F(20 mm) unchanged",
           "the last stretch of the unloading stroke (at most a tenth of the stroke) run at "
           "numerics.liftoff_speed_fraction of the indenter speed, entered over numerics.liftoff_blend_mm with a "
           "smooth blend (ccpj/stroke.py); 0 = off", bounds=_NONNEG),
@@ -516,7 +517,8 @@ def si(cfg: dict) -> SI:
         gravity=t["gravity"], unload=t["unload"],
         resolution=n["resolution"], edge_probe_radius=n["edge_probe_radius_mm"] * mm,
         pretension_speed=n["pretension_speed_mm_s"] * mm, liftoff_slow_zone=n["liftoff_slow_zone_mm"] * mm,
-        liftoff_speed_fraction=n["liftoff_speed_fraction"], liftoff_blend=n["liftoff_blend_mm"] * mm, bead_density_scale=n["bead_density_scale"],
+        liftoff_speed_fraction=n["liftoff_speed_fraction"], liftoff_blend=n["liftoff_blend_mm"] * mm,
+        bead_density_scale=n["bead_density_scale"],
         string_density_scale=n["string_density_scale"], overlap_ratio_floor=n["overlap_ratio_floor_mm"] * mm,
         max_overlap_to_half_space=n["max_overlap_to_half_space"],
         max_overlap_to_probe_radius=n["max_overlap_to_probe_radius"], max_energy_drift=n["max_energy_drift"],
