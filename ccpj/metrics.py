@@ -34,8 +34,9 @@ LOSS_FACTOR_CONVENTION = "W_D/(pi*W_S)"
 # bumped when a definition changes, so that cached metrics.json files are recomputed (2: the initial slope is
 # fitted on a uniform grid of its window, not on the samples; 3: the residual travel at RESIDUAL_FORCE_FRACTION
 # of the peak force, not at the first sample of zero force; 4: the force at the maximum travel from a line through
-# the last END_FIT_FRACTION of the loading branch, not its last sample)
-METRICS_VERSION = 4
+# the last END_FIT_FRACTION of the loading branch, not its last sample; 5: no definition changed, metrics.json
+# gains residual_displacement_bracket_mm, the spacing of the samples the residual travel is read between)
+METRICS_VERSION = 5
 # The residual travel is read where the unloading force has fallen to this fraction of the peak force.  Where
 # it first returns to zero depends on the sampling, not on the beam: the force fades to zero over the last
 # tenth of a millimetre as the indenter lifts off (fast 40 deg, 50 N: 0.053 N at 0.601 mm, 0.003 N at 0.551 mm,
@@ -152,18 +153,28 @@ def loop_energies(curve: Curve) -> dict:
             "unloading_work_J": w_unload, "loss_factor_convention": LOSS_FACTOR_CONVENTION}
 
 
-def residual_displacement(curve: Curve) -> float:
-    """Indenter travel left when the unloading force has fallen to RESIDUAL_FORCE_FRACTION of the peak
-    force (m), interpolated between the samples either side; 0 if it never falls that far."""
+def residual_crossing(curve: Curve) -> tuple[float, float]:
+    """(travel, bracket) in m: the indenter travel left when the unloading force has fallen to
+    RESIDUAL_FORCE_FRACTION of the peak force, interpolated between the samples either side, and the
+    travel between those two samples: how finely the curve resolves that figure (the 90 deg beam's
+    residual is a few hundredths of a millimetre, the default sample 0.05 mm of travel; the end ramp
+    samples more densely, README design note).  (0, 0) if the force never falls that far; (first travel,
+    0) if it starts below."""
     du, fu = curve.branch(False)
     level = RESIDUAL_FORCE_FRACTION * max(float(np.max(curve.force)), 0.0)
     below = np.where(fu <= level)[0]
     if len(below) == 0 or below[0] == 0:
-        return 0.0 if len(below) == 0 else float(du[0])
+        return (0.0, 0.0) if len(below) == 0 else (float(du[0]), 0.0)
     j = below[0]
     f0, f1 = fu[j - 1], fu[j]
     t = (f0 - level) / (f0 - f1) if f0 != f1 else 0.0
-    return float(du[j - 1] + t * (du[j] - du[j - 1]))
+    return float(du[j - 1] + t * (du[j] - du[j - 1])), float(abs(du[j] - du[j - 1]))
+
+
+def residual_displacement(curve: Curve) -> float:
+    """Indenter travel left when the unloading force has fallen to RESIDUAL_FORCE_FRACTION of the peak
+    force (m), interpolated between the samples either side; 0 if it never falls that far."""
+    return residual_crossing(curve)[0]
 
 
 def force_at_max_displacement(curve: Curve) -> float:

@@ -57,7 +57,9 @@ def curve_metrics(curve: M.Curve, cfg: dict, window: float = 0.1) -> dict:
                     "knee_force_N": bp.force, "knee_displacement_mm": bp.displacement * 1e3, "knee": bp.breaks})
     if (~curve.loading).sum() >= 1:
         out.update(M.loop_energies(curve))
-        out["residual_displacement_mm"] = M.residual_displacement(curve) * 1e3
+        residual, bracket = M.residual_crossing(curve)
+        out["residual_displacement_mm"] = residual * 1e3
+        out["residual_displacement_bracket_mm"] = bracket * 1e3      # the samples' spacing where it is read
     return out
 
 

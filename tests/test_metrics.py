@@ -203,3 +203,20 @@ def test_chatter_of_a_smooth_and_of_a_rippled_curve():
     assert chatter(rough) == pytest.approx(0.1 / np.sqrt(2), rel=0.1)
     short = Curve.from_arrays(d[:200], 1.0 + 50 * d[:200], np.array(["loading"] * 200))
     assert np.isnan(chatter(short))                          # does not reach 19 mm
+
+
+def test_the_residual_comes_with_the_spacing_of_the_samples_it_is_read_between():
+    """residual_crossing's bracket is the travel between the two unloading samples either side of the
+    crossing: a branch sampled every 0.05 mm reads its residual between samples 0.05 mm apart, one
+    sampled every 0.01 mm between samples 0.01 mm apart; the residual itself is the same."""
+    def curve(step):
+        d_up = np.arange(0, D + 1e-12, step)
+        d_dn = np.arange(D, -1e-12, -step)
+        f_dn = np.clip(K * (d_dn - 0.3e-3), 0.0, None)
+        return M.Curve.from_arrays(np.concatenate([d_up, d_dn]), np.concatenate([K * d_up, f_dn]),
+                                   ["loading"] * len(d_up) + ["unloading"] * len(d_dn))
+    (r1, b1), (r2, b2) = M.residual_crossing(curve(0.05e-3)), M.residual_crossing(curve(0.01e-3))
+    assert b1 == pytest.approx(0.05e-3, rel=1e-6) and b2 == pytest.approx(0.01e-3, rel=1e-6)
+    assert r1 == pytest.approx(r2, rel=1e-6) == M.residual_displacement(curve(0.05e-3))
+    never = M.Curve.from_arrays(np.linspace(0, D, 6), np.linspace(0, K * D, 6), ["loading"] * 5 + ["unloading"])
+    assert M.residual_crossing(never) == (0.0, 0.0)
