@@ -64,3 +64,14 @@ def run_cases(cases: dict, runs: Path, workers: int = 2, force: bool = False, ru
 def rel(a: float, b: float) -> float:
     """Relative difference of a against the reference b."""
     return (a - b) / b if b else float("nan")
+
+
+def residual_resolution(metrics: dict, base: dict) -> str:
+    """The residual travel's change in mm beside the spacing of the samples it is read between
+    (postprocess/metrics.py residual_displacement_bracket_mm): a change smaller than that spacing is
+    below what the curve resolves, whatever its percentage; a larger one is the beam's, not the
+    sampling's (the 90 deg residual, about 0.02 mm, is read between samples about 0.003 mm apart)."""
+    change = metrics["residual_displacement_mm"] - base["residual_displacement_mm"]
+    spacing = max(metrics.get("residual_displacement_bracket_mm", float("nan")),
+                  base.get("residual_displacement_bracket_mm", float("nan")))
+    return f" [{change:+.4f} mm; samples {spacing:.3f} mm apart there]"

@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from cases import ROOT, rel, run_cases  # noqa: E402
+from cases import ROOT, rel, residual_resolution, run_cases  # noqa: E402
 
 FIGS = [("apparent_bending_modulus_MPa", "E_app MPa"), ("loss_factor", "eta"), ("W_D_J", "W_D mJ"),
         ("force_at_max_displacement_N", "F(20) N"), ("residual_displacement_mm", "resid mm"),
@@ -64,7 +64,8 @@ def main() -> int:
                     if lvl == "default":
                         ok &= good
                     parts.append(f"{lab} {d * (1 if k == 'loss_factor' else 100):+.3g}{'' if k == 'loss_factor' else ' %'}"
-                                 f"{'' if good else ' (OUT)'}")
+                                 f"{'' if good else ' (OUT)'}"
+                                 + (residual_resolution(m, f) if k == "residual_displacement_mm" else ""))
                 print(f"  {a} deg {lvl:>8}: " + "; ".join(parts))
     return 0 if ok else 1
 

@@ -18,7 +18,7 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from cases import ROOT, rel, run_cases  # noqa: E402
+from cases import ROOT, rel, residual_resolution, run_cases  # noqa: E402
 
 from ccpj.config import PARAMS  # noqa: E402
 
@@ -89,6 +89,8 @@ def main() -> int:
                 ok &= good
                 parts.append(f"{lab} {d:+.4f}" if k == "loss_factor" else f"{lab} {d * 100:+.2f} %")
                 parts[-1] += "" if good else " (OUT)"
+                if k == "residual_displacement_mm":
+                    parts[-1] += residual_resolution(r["metrics"], base["metrics"])
             # not a target: the loop less its resin damping share (the nearest figure to a slow test's loop);
             # shown because the 90 deg loop's damping share moves with the speed (README, known limits)
             fr = [q["metrics"]["W_D_J"] * (1 - q["record"]["energy_books"]["damping_fraction_of_loop"]) for q in (r, base)]
