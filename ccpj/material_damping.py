@@ -55,9 +55,11 @@ speed halved.  The cure of the chatter it was brought in for (issue 10) came
 from the model instead (one contact per tip probe, version 5; probes inside
 their facets, version 6): undamped, the fast cycles chatter by 0.31 % (40 deg)
 and 0.82 % (90 deg), and the 90 deg loop moves by -2.2 % (fast) and -1.8 %
-(default) with the speed halved (benchmarks/quasi_static.py).  The resin's loss is real, but this is not it; a frame-invariant form
-(a dashpot on each contact's relative velocity) would be, and is not in
-YADE's linear law.  The term stays, switchable, with its own energy book.
+(default) with the speed halved (benchmarks/quasi_static.py).  The resin's loss is real, but this is not it.  The right form
+is rate-independent and acts on relative motion; YADE 2023.02 has no such contact law.  A viscous dashpot
+is no substitute: sized so that the 100 Hz beam mode loses 0.05, it is ~5 times critical at the top
+frequency that sets the step (200 times the mode's), where leap-frog then needs omega dt < 0.2 instead of
+today's 1.4 (README status, the 90 deg residual travel).  The term stays, switchable, with its own energy book.
 """
 from __future__ import annotations
 
