@@ -72,6 +72,5 @@ def residual_resolution(metrics: dict, base: dict) -> str:
     below what the curve resolves, whatever its percentage; a larger one is the beam's, not the
     sampling's (the 90 deg residual, about 0.02 mm, is read between samples about 0.003 mm apart)."""
     change = metrics["residual_displacement_mm"] - base["residual_displacement_mm"]
-    spacing = max(metrics.get("residual_displacement_bracket_mm", float("nan")),
-                  base.get("residual_displacement_bracket_mm", float("nan")))
+    spacing = max(metrics["residual_displacement_bracket_mm"], base["residual_displacement_bracket_mm"])
     return f" [{change:+.4f} mm; samples {spacing:.3f} mm apart there]"
