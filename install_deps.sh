@@ -2,10 +2,13 @@
 # Install what the toolkit needs from Debian, and only what is missing.
 # Called by run_all.sh and tests/run.sh; safe to call again (a second call
 # checks and returns in well under a second).
-#   YADE 2023.02a and the Debian Python 3.11 stack it runs in.
+#   YADE 2023.02a and the Debian Python 3.11 stack it runs in; CalculiX (ccx 2.20) and gmsh's Python API for
+#   the finite-element references of fe_reference/ (the single-bead body compliance that bead.body_flexibility
+#   reads is stored there; the FE is rerun by the tests on a coarse mesh).
 set -euo pipefail
 
-PACKAGES=(yade python3-numpy python3-scipy python3-pandas python3-matplotlib python3-stl python3-pytest python3-distributed)
+PACKAGES=(yade python3-numpy python3-scipy python3-pandas python3-matplotlib python3-stl python3-pytest python3-distributed
+          calculix-ccx python3-gmsh)
 # optional extras, installed only when asked: chromium renders the report to PNG
 if [[ "${1:-}" == "--with-chromium" ]]; then PACKAGES+=(chromium); fi
 
