@@ -75,6 +75,20 @@ SCHEMA: tuple[Param, ...] = (
           "(benchmarks/damping_drift.py): it made the 90 deg loop depend on the speed; ccpj/material_damping.py",
           "material loss factor of the resin applied as YADE non-viscous damping pi eta / 2 during the cycle; 0 = undamped (the default)",
           bounds=(0.0, 0.6, True, False)),
+    Param("bead.body_flexibility", float, 0.0, "-",
+          "issue 30: 0 = rigid clumps (model versions 1-10); 1 = each joint's contact springs in series with the "
+          "body flexibility of one bead from a linear-elastic FE of it between rigid seats (fe_reference/"
+          "single_bead, CalculiX; ccpj/bead_compliance.py); other values scale that flexibility (a discrepancy "
+          "study's bead_compliance effect)",
+          "the beads' body compliance, as a multiple of the single-bead FE's axial and bending flexibility, in "
+          "series with the contact springs (0 = rigid beads; above 0 the edge-ring probes are at least "
+          "1 mm, ccpj/bead_compliance.py COMPLIANT_EDGE_PROBE_RADIUS)", bounds=(0.0, 5.0, True, True)),
+    Param("bead.contact_shear_stiffness_ratio", float, 0.0, "-",
+          "0 = (1 - nu)/2, the shear to normal stiffness of the Winkler contact layer (G / E'; 0.3 at nu 0.4); "
+          "issue 30 (c) tests a stiffer stick, as Abaqus' penalty friction allows about 0.005 of an element's "
+          "length of elastic slip",
+          "tangential to normal stiffness of every contact spring (bead-bead, bore, indenter); 0 = (1 - nu)/2",
+          bounds=(0.0, 100.0, True, True)),
     Param("bead.seating_gap_mm", float, 0.0, "mm",
           "issue 12 (initial_misalignment): Text S2 blames the soft start of the measured curves on beads that are "
           "not perfectly seated (fabrication and assembly imperfection, stronger at low tension); SLA prints of this "
@@ -137,6 +151,15 @@ SCHEMA: tuple[Param, ...] = (
           "smallest radius of the rim-ring probe spheres (geometry only: their stiffness is set per probe; the "
           "tip ring's are 1 mm, ccpj/contact_layout.py TIP_PROBE_MIN_RADIUS)",
           bounds=(0.0, 1.0, False, True)),
+    Param("numerics.bore_guides_per_ring", int, 12, "-",
+          "model version 4 (ccpj/contact_layout.py GUIDES_PER_RING: 12 is the fewest whose spheres overlap, so the "
+          "string cannot slip between them); issue 30 (b) tests 24: the bore wall's discretisation",
+          "guide spheres in each of the two rings inside each bore end", bounds=(12, 96, True, True)),
+    Param("numerics.bore_shear_spring", bool, False, "-",
+          "issue 30: false = model versions 4-10, whose bore contacts had no shear spring (YADE's harmonic mean "
+          "of the string's Poisson 0), so friction.string_bead acted nowhere (the bore's friction tally 0.000 mJ "
+          "at fast, 40 deg, 50 N); true gives them ks / kn of the contact layer (yade_scripts/beam_assembly.py)",
+          "give the string-bore contacts a shear spring, so that friction.string_bead acts"),
     Param("numerics.timestep_rule", str, "contacts", "-",
           "issue 10, item 5 (yade_scripts/timestep.py; grounded_bound until then)",
           "how the critical step is found: the assembled stiffness of the contacts present, re-evaluated as they "
@@ -202,6 +225,12 @@ SCHEMA: tuple[Param, ...] = (
           "overlaps below this are not compared with the half-space approach (the ratio of two tiny numbers)", bounds=_NONNEG),
     # -- output --------------------------------------------------------------
     Param("output.sample_every_mm", float, 0.05, "mm", "chosen", "indenter travel between recorded samples", bounds=_POS),
+    Param("output.friction_by_pair", bool, False, "-", "issue 30 (the diagnosis of benchmarks/fidelity_gap.py)",
+          "estimate friction by contact pair (bead-bead, string-bore, indenter-bead) at every sample, against "
+          "YADE's one total (costs a pass over the contacts per sample)"),
+    Param("output.contact_maps", bool, False, "-", "issue 30 (do 40 deg joints keep two contact areas, Text S1?)",
+          "write contact_maps.csv: every probe contact (joint, role, azimuth, force) at 0, 1/4, 1/2 and all of the "
+          "loading stroke and after unloading (postprocess/contact_map.py draws it)"),
     Param("output.vtk", bool, False, "-", "chosen", "write VTK files for ParaView"),
     Param("output.vtk_every_mm", float, 1.0, "mm", "chosen", "indenter travel between VTK snapshots", bounds=_POS),
 )
@@ -460,6 +489,8 @@ class SI:
     bead_nu: float
     bead_density: float           # kg/m3
     bead_loss_factor: float       # resin material damping
+    body_flexibility: float       # x the single-bead FE's body flexibility, 0 = rigid (ccpj/bead_compliance.py)
+    contact_shear_ratio: float    # ks / kn of the contact springs
     seating_gap: float            # m, initial misalignment at the rim
     seating_gap_seed: int
     # string
@@ -482,6 +513,8 @@ class SI:
     # numerics
     resolution: str
     edge_probe_radius: float      # m
+    bore_guides_per_ring: int
+    bore_shear_spring: bool
     pretension_speed: float       # m/s
     liftoff_slow_zone: float      # m
     liftoff_speed_fraction: float
@@ -507,7 +540,8 @@ def si(cfg: dict) -> SI:
         bead_count=b["count"], bead_length=b["length_mm"] * mm, outer_radius=b["outer_diameter_mm"] * mm / 2,
         inner_radius=b["inner_diameter_mm"] * mm / 2, cone_angle=math.radians(b["cone_angle_deg"]),
         edge_radius=b["edge_radius_mm"] * mm, bead_E=b["youngs_modulus_GPa"] * 1e9, bead_nu=b["poisson_ratio"],
-        bead_density=b["density_kg_m3"], bead_loss_factor=b["loss_factor"], seating_gap=b["seating_gap_mm"] * mm,
+        bead_density=b["density_kg_m3"], bead_loss_factor=b["loss_factor"], body_flexibility=b["body_flexibility"],
+        contact_shear_ratio=b["contact_shear_stiffness_ratio"] or (1 - b["poisson_ratio"]) / 2, seating_gap=b["seating_gap_mm"] * mm,
         seating_gap_seed=b["seating_gap_seed"],
         string_radius=s["diameter_mm"] * mm / 2, string_length=s["length_mm"] * mm,
         string_E=s["youngs_modulus_GPa"] * 1e9, string_density=s["density_kg_m3"],
@@ -516,6 +550,7 @@ def si(cfg: dict) -> SI:
         indenter_offset=t["indenter_offset_mm"] * mm, indenter_speed=t["indenter_speed_mm_s"] * mm,
         gravity=t["gravity"], unload=t["unload"],
         resolution=n["resolution"], edge_probe_radius=n["edge_probe_radius_mm"] * mm,
+        bore_guides_per_ring=n["bore_guides_per_ring"], bore_shear_spring=n["bore_shear_spring"],
         pretension_speed=n["pretension_speed_mm_s"] * mm, liftoff_slow_zone=n["liftoff_slow_zone_mm"] * mm,
         liftoff_speed_fraction=n["liftoff_speed_fraction"], liftoff_blend=n["liftoff_blend_mm"] * mm,
         bead_density_scale=n["bead_density_scale"],

@@ -145,6 +145,10 @@ class Probe:
     kn: float               # N/m
     role: str               # "male_surface", "male_tip_edge", "female_rim_edge"
     normal: np.ndarray | None = None   # male-surface and rim probes: the male face's outward normal at the probe
+    # bead.body_flexibility > 0 (ccpj/bead_compliance.py): kn is then the contact spring in series with the body
+    # spring body_kn, and contact_kn the contact's own (what the half-space acceptance measures); rigid: inf, kn
+    body_kn: float = math.inf
+    contact_kn: float | None = None
 
 
 @dataclass
@@ -384,7 +388,10 @@ def _conical_strip_area(p0, p1) -> float:
 
 
 def bead_layout(geom: BeadGeometry, E: float, nu: float, string_radius: float,
-                resolution: str | Resolution = "default", edge_probe_radius: float = EDGE_PROBE_MIN_RADIUS) -> BeadLayout:
+                resolution: str | Resolution = "default", edge_probe_radius: float = EDGE_PROBE_MIN_RADIUS,
+                shear_ratio: float | None = None, guides_per_ring: int = GUIDES_PER_RING) -> BeadLayout:
+    """The contact representation of one bead (module doc).  ``shear_ratio``: ks / kn of every spring, by
+    default (1 - nu) / 2 (the layer's G / E'); ``guides_per_ring``: bore guides in each ring."""
     res = RESOLUTIONS[resolution] if isinstance(resolution, str) else resolution
     A, B, C, D = geom.corners
     L = geom.length
@@ -492,8 +499,8 @@ def bead_layout(geom: BeadGeometry, E: float, nu: float, string_radius: float,
     guides = []
     hb = geom.bore_offset
     for x in (hb + GUIDE_INSET, L + hb - GUIDE_INSET):
-        for j in range(GUIDES_PER_RING):
-            phi = 2 * math.pi * j / GUIDES_PER_RING
+        for j in range(guides_per_ring):
+            phi = 2 * math.pi * j / guides_per_ring
             guides.append((_revolve_point(x, geom.inner_radius + GUIDE_RADIUS, phi), GUIDE_RADIUS))
 
     # top of the outer cylinder, for the indenter (tip bead only)
@@ -510,5 +517,5 @@ def bead_layout(geom: BeadGeometry, E: float, nu: float, string_radius: float,
         male_facets=male_facets, female_facets=female_facets, tip_facets=tip_facets, outer_facets=np.array(outer),
         probes=probes, guides=guides,
         guide_kn=Ep * 2 * string_radius, indenter_kn=indenter_stiffness(E, nu, geom.outer_radius),
-        ks_ratio=(1 - nu) / 2, surface_probe_radius=r_surf, edge_probe_radius=r_edge,
+        ks_ratio=(1 - nu) / 2 if shear_ratio is None else shear_ratio, surface_probe_radius=r_surf, edge_probe_radius=r_edge,
         layer_thickness=layer, edge_strip=strip)

@@ -30,6 +30,7 @@ import numpy as np
 from yade_env import O, wrapper, utils
 from yade.gridpfacet import gridNode, gridConnection
 
+from ccpj.bead_compliance import COMPLIANT_EDGE_PROBE_RADIUS, with_body_compliance
 from ccpj.bead_geometry import BeadGeometry
 from ccpj.config import SI, si
 from ccpj.contact_layout import GUIDE_INSET, GUIDE_RADIUS, INDENTER_RADIUS, RESOLUTIONS, BeadLayout, bead_layout
@@ -75,6 +76,8 @@ class Beam:
     bead_ids: list = field(default_factory=list)          # clump ids, base first
     probe_ids: list = field(default_factory=list)         # all probe member ids
     probe_where: dict = field(default_factory=dict)       # probe id -> (joint, role, azimuth deg; 90 = top)
+    probe_springs: dict = field(default_factory=dict)     # probe id -> (contact kn, body kn; inf for rigid beads)
+    body_compliance: dict | None = None                   # bead.body_flexibility > 0: the series fit (bead_compliance)
     bead_mass: float = 0.0
     bead_inertia: tuple = (0.0, 0.0)                      # (axial, transverse)
     inertia_scale: float = 1.0                            # numerics.bead_density_scale: the clumps carry it, weight does not
@@ -150,6 +153,14 @@ def _materials(s: SI, layout: BeadLayout) -> dict:
     mats["string"] = O.materials.append(wrapper.CohFrictMat(
         young=s.string_E, poisson=0.0, density=s.string_density, frictionAngle=big_friction,
         normalCohesion=1e300, shearCohesion=1e300, momentRotationLaw=False, label="string"))
+    # the string's surface against the bore guides (the GridConnections' material; the nodes keep "string",
+    # whose Poisson 0 keeps the chain free of shear).  YADE's shear stiffness of a pair is the harmonic mean
+    # of E R nu: with the string's nu = 0 the bore contacts had ks = 0, no shear force, and
+    # friction.string_bead acted nowhere (model versions 4-10; issue 30 found it: the bore's friction
+    # tally was 0.000 mJ).  numerics.bore_shear_spring gives them the contact layer's ks / kn.
+    mats["string_surface"] = mats["string"] if not s.bore_shear_spring else O.materials.append(wrapper.FrictMat(
+        young=s.string_E, poisson=layout.ks_ratio, density=s.string_density, frictionAngle=big_friction,
+        label="string_surface"))
     # guide: YADE's harmonic mean kn = 2 a b / (a + b), a = E_s R_s (string), b = Eg Rg, is two springs in
     # series, 2a (the nylon's side of the line contact) and 2b; 2b = guide_kn is the resin's side.  (Until
     # issue 5 the pair was forced to guide_kn, which cannot be done once the resin is stiffer than the nylon.)
@@ -205,8 +216,15 @@ def build_beam(cfg: dict) -> Beam:
     s = si(cfg)
     res = RESOLUTIONS[s.resolution]
     geom = BeadGeometry.from_si(s)
-    layout = bead_layout(geom, s.bead_E, s.bead_nu, s.string_radius, res, edge_probe_radius=s.edge_probe_radius)
-    beam = Beam(cfg=cfg, si=s, geom=geom, layout=layout)
+    compliant = s.body_flexibility > 0
+    edge_probe = max(s.edge_probe_radius, COMPLIANT_EDGE_PROBE_RADIUS) if compliant else s.edge_probe_radius
+    layout = bead_layout(geom, s.bead_E, s.bead_nu, s.string_radius, res, edge_probe_radius=edge_probe,
+                         shear_ratio=s.contact_shear_ratio, guides_per_ring=s.bore_guides_per_ring)
+    body = None
+    if compliant:          # each probe's spring in series with the bead body's (issue 30)
+        layout, body = with_body_compliance(layout, geom, s.bead_E, s.bead_nu, s.body_flexibility)
+        body["edge_probe_radius_mm"] = edge_probe * 1e3
+    beam = Beam(cfg=cfg, si=s, geom=geom, layout=layout, body_compliance=body)
     mats = _materials(s, layout)
     mass, i_ax, i_tr = geom.inertia(s.bead_density)
     mats["carrier"] = O.materials.append(wrapper.FrictMat(
@@ -243,7 +261,7 @@ def build_beam(cfg: dict) -> Beam:
             for tri in layout.outer_facets:
                 bodies.append(_member(utils.facet([V3(*(v + shift)) for v in tri], material=mats["facet"]), INDENT))
         first_probe = len(bodies)
-        where = []
+        where, springs = [], []
         tips = 0
         for p in layout.probes:
             if k == n - 1 and p.role != "female_rim_edge":
@@ -264,12 +282,14 @@ def build_beam(cfg: dict) -> Beam:
             # joint j lies between beads j and j+1: male probes of bead k press on joint k, rim probes on k-1
             joint = k - 1 if p.role == "female_rim_edge" else k
             where.append((joint, p.role, math.degrees(math.atan2(p.center[2], p.center[1]))))
+            springs.append((p.kn if p.contact_kn is None else p.contact_kn, p.body_kn))
         n_probes = len(bodies) - first_probe
         for centre, radius in layout.guides:
             bodies.append(_member(utils.sphere(V3(*(centre + shift)), radius, material=mats["guide"]), m["guide"]))
         cid, member_ids = O.bodies.appendClumped(bodies)
         beam.probe_ids += list(member_ids[first_probe:first_probe + n_probes])
         beam.probe_where.update(zip(member_ids[first_probe:first_probe + n_probes], where))
+        beam.probe_springs.update(zip(member_ids[first_probe:first_probe + n_probes], springs))
         _set_clump_mass(cid, *beam.dynamic_mass())
         beam.bead_ids.append(cid)
         beam.bore_planes.append((geom.bore_offset, L + geom.bore_offset))
@@ -306,7 +326,7 @@ def _build_string(beam: Beam, mats: dict) -> None:
         beam.node_ids.append(O.bodies.append(gridNode(V3(x, 0, 0), rs, material=mats["string"], fixed=False)))
     ids = [beam.anchor_id] + beam.node_ids
     for a, b in zip(ids[:-1], ids[1:]):
-        beam.connection_ids.append(O.bodies.append(gridConnection(a, b, rs, material=mats["string"],
+        beam.connection_ids.append(O.bodies.append(gridConnection(a, b, rs, material=mats["string_surface"],
                                                                   mask=GUIDE_E | GUIDE_O)))
     # node masses: the string's own (tributary length), scaled to lift the time step;
     # gravity acts on the real mass only (Beam.set_gravity)

@@ -47,6 +47,8 @@ MAX_TIP_SAG = 0.5e-3                 # m, after pretension under self-weight
 MAX_TENSION_MISMATCH = 0.02          # tip vs base, at rest
 MAX_BEAD_SPEED = 2.0                 # m/s: anything faster is a blow-up here
 TIMESTEP_RECHECK_SAMPLES = 10       # samples between re-evaluations of the step (timestep.py): ~0.5 mm of travel
+# the loading stroke's fractions at which output.contact_maps records every probe contact (20 mm: 0, 5, 10, 20 mm)
+CONTACT_MAP_FRACTIONS = (0.0, 0.25, 0.5, 1.0)
 ENERGY_DRIFT_FLOOR = 5e-3            # J: below this much loading work the books' relative residual is noise (a 1 mm cycle: ~1 mJ)
 
 
@@ -96,6 +98,88 @@ class Sample:
     string_dissipation_J: float = 0.0
     indenter_work_J: float = 0.0
     probes_on_two_facets: int = 0      # probes with more than one contact (each is built to have one)
+    # output.friction_by_pair: friction by contact pair, estimated sample by sample (FrictionByPair); nan when off
+    friction_bead_bead_J: float = math.nan
+    friction_string_bore_J: float = math.nan
+    friction_indenter_bead_J: float = math.nan
+
+
+PAIR_CLASSES = ("bead_bead", "string_bore", "indenter_bead")
+
+
+class FrictionByPair:
+    """Friction dissipated in each class of contact (bead-bead, string-bore, indenter-bead), which YADE's one
+    tally (plastDissip) does not split.  At each sample, for each contact: the dissipation since the last
+    sample is the work the bodies did on its shear spring less the change of that spring's energy,
+
+        dD = -F_s,mid . du_t - d(|F_s|^2 / (2 k_s)),
+
+    du_t the relative tangential displacement of the contact's two material points (each carried by its
+    body's motion from where the contact point was at the last sample; a string segment's point by its two
+    nodes).  An estimate: it takes each sample's motion as one straight move, and a contact made or lost
+    within a sample counts from or to its nearest sample.  Its sum is printed against YADE's total in
+    run.json (friction_by_pair), which is the check on it."""
+
+    def __init__(self, beam, probe_ids, connection_ids):
+        self.probe, self.connections = set(probe_ids), set(connection_ids)
+        self.indenter = beam.indenter_id
+        self.nodes = set(beam.node_ids) | {beam.anchor_id}
+        self.prev: dict = {}
+        self.total = dict.fromkeys(PAIR_CLASSES, 0.0)
+
+    def _cls(self, id1, id2):
+        if id1 == self.indenter or id2 == self.indenter:
+            return "indenter_bead"
+        if id1 in self.connections or id2 in self.connections:
+            return "string_bore"
+        if id1 in self.probe or id2 in self.probe:
+            return "bead_bead"
+        return None
+
+    def _anchor(self, bid, cp):
+        """How body ``bid`` carries the material point at ``cp``: (kind, data)."""
+        b = O.bodies[bid]
+        if bid in self.connections:
+            n1, n2 = b.shape.node1.state.pos, b.shape.node2.state.pos
+            seg = n2 - n1
+            t = min(max((cp - n1).dot(seg) / max(seg.squaredNorm(), 1e-30), 0.0), 1.0)
+            return ("seg", (b.shape.node1.id, b.shape.node2.id, t))
+        st = b.state
+        return ("rigid", (bid, st.ori.conjugate() * (cp - st.pos)))
+
+    @staticmethod
+    def _where(anchor):
+        kind, data = anchor
+        if kind == "seg":
+            a, b, t = data
+            pa, pb = O.bodies[a].state.pos, O.bodies[b].state.pos
+            return pa + (pb - pa) * t
+        bid, local = data
+        st = O.bodies[bid].state
+        return st.pos + st.ori * local
+
+    def update(self) -> None:
+        prev, now = self.prev, {}
+        for i in O.interactions.all(True):
+            id1, id2 = i.id1, i.id2
+            if id1 in self.nodes and id2 in self.nodes:
+                continue
+            cls = self._cls(id1, id2)
+            if cls is None:
+                continue
+            ph, g = i.phys, i.geom
+            fs = ph.shearForce
+            es = 0.5 * fs.squaredNorm() / ph.ks if ph.ks > 0 else 0.0
+            cp = g.contactPoint
+            old = prev.get((id1, id2))
+            if old is not None:
+                fs0, es0, a1, a2, cp0 = old
+                du = (self._where(a2) - cp0) - (self._where(a1) - cp0)
+                n = g.normal
+                du_t = du - n * du.dot(n)
+                self.total[cls] += -0.5 * (fs + fs0).dot(du_t) - (es - es0)
+            now[(id1, id2)] = (V3(fs), es, self._anchor(id1, cp), self._anchor(id2, cp), V3(cp))
+        self.prev = now
 
 
 @dataclass
@@ -115,6 +199,7 @@ class Monitor:
         self.string_elements = None          # set by BeamTest for a non-linear string law
         self.weightless = set()              # beads whose weight a fixture carries (axial.py: the tip bead)
         self.influence = InfluenceCache()
+        self.friction_by_pair = None         # FrictionByPair when output.friction_by_pair (BeamTest)
         self.joint_of = {pid: w[0] for pid, w in self.beam.probe_where.items()}
         self.surface_probes = {pid for pid, w in self.beam.probe_where.items() if w[1] == "male_surface"}
 
@@ -169,11 +254,14 @@ class Monitor:
         if not len(rows):
             return out
         m = merge_probe_contacts(rows[:, 0], rows[:, 1], rows[:, 2], rows[:, 3], rows[:, 4:7])
-        ids, overlap, force, kn, pts = m["probe_id"], m["overlap"], m["force"], m["kn"], m["points"]
+        ids, overlap, force, pts = m["probe_id"], m["overlap"], m["force"], m["points"]
         joint = np.array([self.joint_of[i] for i in ids])
         radius = np.array([self.radius[i] for i in ids])
-        w = approach_per_joint(joint, pts, kn, force, self.e_prime, self.beam.layout.layer_thickness,
-                               probe_id=ids, cache=self.influence)
+        # the half-space yardstick reads each probe's patch from its contact spring; a compliant bead's body
+        # spring in series adds its own give, force / body kn (ccpj/bead_compliance.py)
+        springs = np.array([self.beam.probe_springs[i] for i in ids]).reshape(-1, 2)
+        w = approach_per_joint(joint, pts, springs[:, 0], force, self.e_prime, self.beam.layout.layer_thickness,
+                               probe_id=ids, cache=self.influence) + force / springs[:, 1]
         to_radius = overlap / radius
         floor = self.beam.si.overlap_ratio_floor
         surface = np.array([i in self.surface_probes for i in ids])
@@ -294,6 +382,7 @@ class BeamTest:
         self.vtk = vtk
         self.checks: dict = {}
         self.samples: list[Sample] = []
+        self.contact_maps: list[dict] = []      # output.contact_maps (BeamTest._contact_map)
         self.string = None
         if needs_string_update(cfg["string"]):
             self.string = StringElements(beam, planned_tension_N=self.si.pretension)
@@ -450,6 +539,11 @@ class BeamTest:
             string_dissipation_J=(self.string.dissipated_energy() - base["string_dissipation"]) if self.string else 0.0,
             probes_on_two_facets=acc["probes_on_two_facets"],
         )
+        fbp = self.mon.friction_by_pair
+        if fbp is not None:
+            fbp.update()
+            s.friction_bead_bead_J, s.friction_string_bore_J, s.friction_indenter_bead_J = (
+                fbp.total[k] for k in PAIR_CLASSES)
         if self.samples:
             # the work of the sample's steps: each step's force times that step's move (the leap-frog's
             # own work), i.e. the averaged force times the travel over the sample
@@ -465,6 +559,9 @@ class BeamTest:
         """Zero the energy tallies and take the baselines the cycle's books start from."""
         O.energy.clear()
         O.trackEnergy = True
+        if self.cfg["output"]["friction_by_pair"]:
+            self.mon.friction_by_pair = FrictionByPair(self.beam, self.beam.probe_ids, self.beam.connection_ids)
+            self.mon.friction_by_pair.update()          # the contacts' state at the cycle's start
         self.w_load_max = 0.0           # the largest loading work so far (the drift guard's scale)
         c0 = self.mon.contacts()
         self.base_energy = {"bead": c0["bead"], "string": c0["string"], "other": c0["other"],
@@ -511,6 +608,7 @@ class BeamTest:
                 body.state.vel = V3(0, 0, 0)
                 d = self.direction * (body.state.pos[self.axis] - x0)
                 self._sample(phase, d, base, f_mean, self.direction * (x_mean - x0))
+                self._contact_map(phase, d, d_max)
                 if self.vtk is not None and (sign > 0 and d >= vtk_next or sign < 0 and d <= d_max - vtk_next):
                     self.vtk(phase, d)
                     vtk_next += self.si.vtk_every
@@ -520,6 +618,21 @@ class BeamTest:
                                   f"T={self.samples[-1].string_tension_N:6.2f} N  wall {time.time() - wall0:5.0f} s")
             vtk_next = 0.0
         return self.samples
+
+    def _contact_map(self, phase: str, d: float, d_max: float) -> None:
+        """output.contact_maps: every probe contact (joint, role, azimuth, force) at the first sample at or past
+        each of CONTACT_MAP_FRACTIONS of the loading stroke, and at the unloading's end (contact_maps.csv,
+        postprocess/contact_map.py): which parts of each joint carry the load as the beam bends."""
+        if not self.cfg["output"]["contact_maps"]:
+            return
+        done = self.__dict__.setdefault("_maps_done", set())
+        marks = [(f"loading {f * d_max * 1e3:g} mm", phase == "loading" and d >= f * d_max * (1 - 1e-6))
+                 for f in CONTACT_MAP_FRACTIONS]
+        marks.append(("after unloading", phase == "unloading" and d <= 1e-9 * max(1.0, d_max * 1e3)))
+        for label, due in marks:
+            if due and label not in done:
+                done.add(label)
+                self.contact_maps += [{"state": label, "travel_mm": d * 1e3, **row} for row in self.mon.probe_contacts()]
 
     # ------------------------------------------------------ energy books
     def _books(self, last: Sample) -> tuple:
@@ -560,4 +673,6 @@ class BeamTest:
             "damping_fraction_of_loop": (last.damping_dissipation_J / w) if w > 0 else float("nan"),
             "string_fraction_of_loop": (last.string_dissipation_J / w) if w > 0 else float("nan"),
             "loss_factor_resin": self.si.bead_loss_factor,
+            **({f"friction_{k}_J": getattr(last, f"friction_{k}_J") for k in PAIR_CLASSES}
+               if self.mon.friction_by_pair is not None else {}),
         }

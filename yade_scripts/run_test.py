@@ -33,6 +33,7 @@ from yade_env import O, ROOT, yade_log_state, yade_version  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from ccpj import config as C  # noqa: E402
+from ccpj.bead_compliance import check_body  # noqa: E402
 from ccpj.cli import SimulationError, run_main  # noqa: E402
 from ccpj.half_space import CONTACT_COLUMNS  # noqa: E402
 from ccpj.io import write_csv, write_json, write_text  # noqa: E402
@@ -66,8 +67,9 @@ def batch_overrides() -> tuple[list[str], str | None]:
     return over, out
 
 
-def simulate(cfg: dict, out: Path, progress=print) -> dict:
-    """Build, pretension, cycle; returns the run record (raises SimulationError)."""
+def simulate(cfg: dict, out: Path, progress=print) -> tuple:
+    """Build, pretension, cycle; returns the run record, the samples (None when the run failed) and the
+    contact maps (output.contact_maps; empty when off)."""
     from protocol import make_engines
     from beam_assembly import build_beam
     from bending import BendingTest
@@ -88,6 +90,8 @@ def simulate(cfg: dict, out: Path, progress=print) -> dict:
     test = (BendingTest if beam.si.test_type == "bending" else AxialTest)(cfg, beam, progress=progress, vtk=vtk)
     record = {"status": "running", "bodies": len(O.bodies), "beads": len(beam.bead_ids),
               "string_nodes": len(beam.node_ids), "checks": test.checks}
+    if beam.body_compliance is not None:
+        record["body_compliance"] = beam.body_compliance       # the series springs' fit (ccpj/bead_compliance.py)
     if beam.seating_gaps_mm:
         record["seating_gaps_mm"] = beam.seating_gaps_mm         # per joint, the gap at the rim
     try:
@@ -110,7 +114,7 @@ def simulate(cfg: dict, out: Path, progress=print) -> dict:
                   pd.DataFrame(test.mon.probe_contacts(), columns=list(CONTACT_COLUMNS) + ["shear_force_N"]))
     record.update({"steps": O.iter, "wall_time_s": time.time() - t_wall, "dt_s": O.dt,
                    "interactions": len([i for i in O.interactions if i.isReal])})
-    return record, samples
+    return record, samples, test.contact_maps
 
 
 def main(argv=None) -> int:
@@ -128,6 +132,7 @@ def main(argv=None) -> int:
     if args.vtk:
         over.append("output.vtk=true")
     cfg = C.load(args.config, over)
+    check_body(cfg)
     if cfg["test"]["type"] not in IMPLEMENTED_TESTS:
         raise C.ConfigError(f"test.type = {cfg['test']['type']!r}: only {', '.join(IMPLEMENTED_TESTS)} "
                             f"is implemented in the YADE model so far")
@@ -135,14 +140,14 @@ def main(argv=None) -> int:
     if out is None:
         raise C.ConfigError("--out: an output folder is required")
     out.mkdir(parents=True, exist_ok=True)
-    for stale in ("curve.csv", "run.json", "contacts_at_failure.csv"):
+    for stale in ("curve.csv", "run.json", "contacts_at_failure.csv", "contact_maps.csv"):
         (out / stale).unlink(missing_ok=True)
     write_text(out / "config.toml", C.to_toml(cfg))
 
     def progress(msg):
         print(f"[{out.name}] {msg}", flush=True)
 
-    record, samples = simulate(cfg, out, progress)
+    record, samples, contact_maps = simulate(cfg, out, progress)
     record.update({"config": cfg, "config_hash": C.config_hash(cfg), "model_version": C.MODEL_VERSION,
                    "yade_version": yade_version(),
                    "git_commit": git_commit(), "python": sys.version.split()[0], "omp_threads": O.numThreads,
@@ -150,6 +155,8 @@ def main(argv=None) -> int:
                    "loss_factor_convention": "W_D/(pi*W_S)"})
     if samples is not None:
         write_csv(out / "curve.csv", pd.DataFrame([s.__dict__ for s in samples]))
+        if contact_maps:
+            write_csv(out / "contact_maps.csv", pd.DataFrame(contact_maps))
     write_json(out / "run.json", record)
     if record["status"] != "ok":
         raise SimulationError(record["failure"])

@@ -1,0 +1,115 @@
+"""The beads' body compliance (issue 30): the single-bead FE, its stored results, the series springs that
+carry it into the DEM, and the DEM joint that realises it."""
+import json
+import math
+
+import pytest
+
+from ccpj import bead_compliance as BC
+from ccpj.bead_geometry import BeadGeometry
+from ccpj.config import ConfigError
+from ccpj.contact_layout import bead_layout
+
+E, NU, RS = 0.571e9, 0.4, 0.275e-3
+
+
+def table():
+    return json.loads(BC.FE_RESULTS.read_text())
+
+
+def test_the_fe_results_cover_every_cone_angle_and_look_like_a_short_bonded_cylinder():
+    t = table()
+    angles = sorted(float(a) for a in t["by_angle"])
+    assert angles == [30, 40, 50, 60, 70, 80, 90]
+    assert t["youngs_modulus_Pa"] == pytest.approx(E) and t["poisson_ratio"] == pytest.approx(NU)
+    flat = t["by_angle"]["90"]
+    # a 15 mm x 15 mm cylinder whose ends are bonded to rigid seats: a little stiffer than the slender rod
+    # (the seats hold the Poisson contraction), not more than that
+    for key, rod in (("axial_m_per_N", "rod_axial_m_per_N"), ("rotation_per_moment_rad_per_Nm",
+                                                               "rod_rotation_per_moment_rad_per_Nm")):
+        assert 0.8 < flat[key] / flat[rod] < 1.0, key
+    for v in t["by_angle"].values():
+        assert v["axial_m_per_N"] > 0 and v["rotation_per_moment_rad_per_Nm"] > 0 and v["mesh_size_mm"] == 1.0
+
+
+def test_the_fe_script_reproduces_its_stored_result_on_a_coarse_mesh(cli, tmp_path):
+    out = tmp_path / "fe.json"
+    res = cli("fe_reference/single_bead/bead_fe.py", "--angles", "90", "--mesh-size-mm", "2.0", "--out", out)
+    assert res.returncode == 0, res.stdout[-800:] + res.stderr[-800:]
+    coarse = json.loads(out.read_text())["by_angle"]["90"]
+    stored = table()["by_angle"]["90"]
+    # a coarser mesh of the same model is stiffer, by a few per cent (1.5 mm: 2-3 % at 40 deg)
+    for key in ("axial_m_per_N", "rotation_per_moment_rad_per_Nm"):
+        assert 0.85 < coarse[key] / stored[key] < 1.0, key
+
+
+def test_the_flexibility_scales_as_one_over_the_modulus_and_interpolates_in_angle():
+    g40 = BeadGeometry.from_mm(15, 15, 0.78, 40)
+    a, r = BC.fe_flexibility(g40, E, NU)
+    a2, r2 = BC.fe_flexibility(g40, 2 * E, NU)
+    assert a2 == pytest.approx(a / 2) and r2 == pytest.approx(r / 2)
+    a45, _ = BC.fe_flexibility(BeadGeometry.from_mm(15, 15, 0.78, 45), E, NU)
+    a50, _ = BC.fe_flexibility(BeadGeometry.from_mm(15, 15, 0.78, 50), E, NU)
+    assert a45 == pytest.approx(0.5 * (a + a50))
+
+
+@pytest.mark.parametrize("geom, nu, key", [(BeadGeometry.from_mm(20, 15, 0.78, 40), NU, "bead.length_mm"),
+                                           (BeadGeometry.from_mm(15, 15, 0.78, 40), 0.3, "bead.poisson_ratio"),
+                                           (BeadGeometry.from_mm(15, 15, 0.78, 25), NU, "bead.cone_angle_deg")])
+def test_a_bead_the_fe_has_not_seen_is_refused_naming_the_key(geom, nu, key):
+    with pytest.raises(ConfigError, match=key):
+        BC.fe_flexibility(geom, E, nu)
+
+
+def test_a_compliant_run_on_an_unseen_bead_is_refused_before_anything_is_written(cli, tmp_path):
+    out = tmp_path / "r"
+    res = cli("yade_scripts/run_test.py", "--test", "bending", "--out", out, "--set", "bead.body_flexibility=1",
+              "--set", "bead.length_mm=20", "--set", "string.length_mm=400")
+    assert res.returncode == 2 and "bead.length_mm" in res.stderr, res.stderr[-500:]
+    assert not (out / "run.json").exists() and not (out / "config.toml").exists()
+
+
+@pytest.mark.parametrize("angle", [40, 90])
+@pytest.mark.parametrize("resolution", ["fast", "default"])
+def test_the_series_springs_give_the_contacts_plus_the_fe_body(angle, resolution):
+    g = BeadGeometry.from_mm(15, 15, 0.78, angle, 0.05)
+    lay = bead_layout(g, E, NU, RS, resolution)
+    soft, fit = BC.with_body_compliance(lay, g, E, NU)
+    c_ax, c_rot = BC.fe_flexibility(g, E, NU)
+    pos, nrm, kn, _ = BC.joint_springs(soft, g)
+    C = BC.joint_compliance(pos, nrm, kn, soft.ks_ratio, g.length)
+    assert C[0, 0] == pytest.approx(fit["contact_axial_m_per_N"] + c_ax, rel=1e-3)
+    assert 0.5 * (C[4, 4] + C[5, 5]) == pytest.approx(fit["contact_rotation_rad_per_Nm"] + c_rot, rel=1e-3)
+    # in series: every spring softer, none stiffer; the contact's own stiffness kept for the acceptance
+    for p0, p1 in zip(lay.probes, soft.probes):
+        assert p1.kn < p0.kn and p1.contact_kn == p0.kn and math.isfinite(p1.body_kn)
+
+
+def _joint(cli, angle, flexibility):
+    res = cli("tests/yade_probes/joint_compliance.py", str(angle), str(flexibility), threads=1)
+    assert res.returncode == 0, res.stderr[-800:]
+    return json.loads(res.stdout.strip().splitlines()[-1])
+
+
+@pytest.fixture(scope="module")
+def joints():
+    from conftest import run_cli
+    return {f: _joint(run_cli, 40, f) for f in (0, 1)}
+
+
+def test_the_dem_joint_bends_with_the_fe_body_compliance_added(joints):
+    """The 40 deg two-bead DEM joint under 50 N, a small moment: what the body springs add to its rotation
+    (compliant minus rigid) is the FE bead's bending flexibility within 10 %."""
+    added = joints[1]["rotation_rad_per_Nm"] - joints[0]["rotation_rad_per_Nm"]
+    fe = BC.fe_flexibility(BeadGeometry.from_mm(15, 15, 0.78, 40), E, NU)[1]
+    assert added == pytest.approx(fe, rel=0.10)
+
+
+@pytest.mark.xfail(strict=True, reason="issue 30, known: the seated cone's contacts slide under more axial load "
+                                       "(the rigid joint is 39 % softer axially than its sticking springs say), so "
+                                       "the series body springs, sized on sticking springs, add 37 % more axial "
+                                       "compliance than the FE's")
+def test_the_dem_joint_shortens_with_the_fe_body_compliance_added(joints):
+    added = joints[1]["axial_m_per_N"] - joints[0]["axial_m_per_N"]
+    fe = BC.fe_flexibility(BeadGeometry.from_mm(15, 15, 0.78, 40), E, NU)[0]
+    assert added == pytest.approx(fe, rel=0.10)
