@@ -4,7 +4,10 @@ table_s2 study): E_app and loss factor against the experiment (229.9 MPa, 0.54) 
 the seed's ABAQUS model (postprocess/report.py's TABLE_S2), the friction energy of
 the cycle against Text S1's 0.013 J.  Nothing is tuned to these numbers.
 
-    /usr/bin/python3.11 benchmarks/table_s2.py [--resolution default] [--runs runs/table_s2]
+    /usr/bin/python3.11 benchmarks/table_s2.py [--resolution default] [--runs runs/table_s2] [--set KEY=VALUE ...]
+
+(--set adds overrides to every case, e.g. --set bead.body_flexibility=1 for the compliant beads of issue 30;
+give such a table its own --runs folder.)
 
 Writes RUNS/table_s2.csv (one row per friction coefficient); the main report shows
 the runs' rows in its Table S2.  Exit 1 when a run failed.
@@ -29,8 +32,9 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--resolution", default="default", choices=["fast", "default", "fine"])
     ap.add_argument("--runs", type=Path, default=ROOT / "runs" / "table_s2")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="an override for every case")
     args = ap.parse_args()
-    cases = {f"{name}_{args.resolution}": over + [f"numerics.resolution={args.resolution}"]
+    cases = {f"{name}_{args.resolution}": over + [f"numerics.resolution={args.resolution}"] + args.set
              for name, over in TABLE_S2_STUDY.items()}
     res = run_cases(cases, args.runs)
     rows, ok = [], True
@@ -52,7 +56,7 @@ def main() -> int:
                      "loop_area_J": m["W_D_J"], "wall_time_s": r["record"]["wall_time_s"]})
     table = pd.DataFrame(rows)
     write_csv(args.runs / "table_s2.csv", table)
-    print(f"\nTable S2, 40 deg, 50 N, {args.resolution} resolution (experiment: E_app {e_ref['experiment']} MPa, "
+    print(f"\nTable S2, 40 deg, 50 N, {args.resolution} resolution{''.join(' --set ' + o for o in args.set)} (experiment: E_app {e_ref['experiment']} MPa, "
           f"loss factor {eta_ref['experiment']}; Text S1: friction energy {TEXT_S1_FRICTION_J} J at mu 0.15)")
     print(f"{'mu':>5}{'E_app MPa':>11}{'seed FE':>9}{'vs exp':>8}{'eta':>8}{'seed FE':>9}{'friction J':>12}"
           f"{'loop J':>9}{'wall s':>8}")
