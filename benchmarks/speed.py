@@ -19,6 +19,10 @@ issue 10 ran it with numerics.max_probe_overlap_mm=0.15).  Its results differ
 from today's where the model has changed since, so that ratio is printed beside the figures, not
 judged at equal results.
 
+--with KEY=VALUE (repeatable) times today's model with these overrides beside today's model as it is, in the
+same run, instead of the numerics before issue 10: the cost of an extension (issue 30: --with
+bead.body_flexibility=1, target --target-s 180, a default cycle at most 3 min).
+
 --alone runs one case at a time, so that a case can have the machine to itself as a user's single
 run does: the numerics before on one thread (what a run did then), today's numerics on one thread, and
 today's on every core (yade_scripts/yade_env.py: a single run's default now); the ratio is judged on
@@ -52,9 +56,15 @@ def main() -> int:
     ap.add_argument("--commit-set", action="append", default=[], metavar="KEY=VALUE",
                     help="a configuration override for the commit's runs only (repeatable), e.g. "
                          "numerics.max_probe_overlap_mm=0.15, the workaround issue 10 used on fdfcc1c")
+    ap.add_argument("--with", dest="with_", action="append", default=[], metavar="KEY=VALUE",
+                    help="time today's model with these overrides beside it as it is (see above)")
+    ap.add_argument("--target-s", type=float, help="the wall-time target of the timed case (default: the "
+                    "resolution's, 40 s fast, 300 s default)")
     ap.add_argument("--alone", action="store_true",
                     help="one case at a time; today's numerics also on every core (see above)")
     args = ap.parse_args()
+    if args.with_:
+        return compare_with(args)
     cores = len(os.sched_getaffinity(0))
     cases, at_commit, threads = {}, {}, {}
     for a in args.angles:
@@ -120,6 +130,37 @@ def main() -> int:
                   f"{tc / tn:.2f}x faster (its own model: E_app {c['metrics']['apparent_bending_modulus_MPa']:.1f} "
                   f"against {n['metrics']['apparent_bending_modulus_MPa']:.1f} MPa now, loss factor "
                   f"{c['metrics']['loss_factor']:.4f} against {n['metrics']['loss_factor']:.4f})")
+    return 0 if ok else 1
+
+
+def compare_with(args) -> int:
+    """Today's model, and today's model with args.with_, on the same cases in the same run (timings never
+    from the cache); judged: the extension's wall time against the target."""
+    target = args.target_s or TARGET_S[args.resolution]
+    cases = {}
+    for a in args.angles:
+        base = [f"bead.cone_angle_deg={a}", f"numerics.resolution={args.resolution}"]
+        cases[f"a{a}_{args.resolution}_now"] = base
+        cases[f"a{a}_{args.resolution}_with"] = base + args.with_
+    res = run_cases(cases, args.runs, runner=lambda name, over: run_case(name, over, args.runs, force=True),
+                    workers=1 if args.alone else 2)
+    ok = True
+    print(f"\n{'case':<22}{'status':>8}{'wall s':>9}{'steps':>9}{'dt s':>10}{'E_app':>8}{'eta':>8}")
+    for name, r in res.items():
+        rec, m = r["record"], r["metrics"] or {}
+        print(f"{name:<22}{r['status']:>8}{rec.get('wall_time_s', float('nan')):9.0f}{rec.get('steps', 0):9d}"
+              f"{rec.get('dt_s', float('nan')):10.3g}{m.get('apparent_bending_modulus_MPa', float('nan')):8.1f}"
+              f"{m.get('loss_factor', float('nan')):8.3f}")
+    for a in args.angles:
+        n, w = res[f"a{a}_{args.resolution}_now"], res[f"a{a}_{args.resolution}_with"]
+        if n["status"] != "ok" or w["status"] != "ok":
+            ok = False
+            continue
+        tn, tw = n["record"]["wall_time_s"], w["record"]["wall_time_s"]
+        good = tw <= target
+        ok &= good
+        print(f"  {a} deg {args.resolution}: as it is {tn:.0f} s, with {' '.join(args.with_)} {tw:.0f} s "
+              f"({tw / tn:.2f}x; target <= {target:g} s: {'met' if good else 'NOT met'})")
     return 0 if ok else 1
 
 

@@ -13,6 +13,7 @@ Writes RUNS/table_s2.csv (one row per friction coefficient); the main report sho
 the runs' rows in its Table S2.  Exit 1 when a run failed.
 """
 import argparse
+import datetime
 import sys
 from pathlib import Path
 
@@ -21,7 +22,8 @@ from cases import ROOT, run_cases  # noqa: E402
 
 import pandas as pd  # noqa: E402
 
-from ccpj.io import write_csv  # noqa: E402
+from ccpj.config import MODEL_VERSION  # noqa: E402
+from ccpj.io import write_csv, write_text  # noqa: E402
 from postprocess.report import TABLE_S2  # noqa: E402
 from study import TABLE_S2_STUDY  # noqa: E402
 
@@ -33,6 +35,7 @@ def main() -> int:
     ap.add_argument("--resolution", default="default", choices=["fast", "default", "fine"])
     ap.add_argument("--runs", type=Path, default=ROOT / "runs" / "table_s2")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="an override for every case")
+    ap.add_argument("--docs", type=Path, help="also write the table as markdown here (e.g. docs/table_s2_compliant.md)")
     args = ap.parse_args()
     cases = {f"{name}_{args.resolution}": over + [f"numerics.resolution={args.resolution}"] + args.set
              for name, over in TABLE_S2_STUDY.items()}
@@ -68,7 +71,27 @@ def main() -> int:
               f"{(row['E_app_MPa'] / e_ref['experiment'] - 1) * 100:+7.0f}%{row['loss_factor']:8.3f}"
               f"{row['loss_factor_seed_FE']:9.2f}{row['friction_energy_J']:12.4f}{row['loop_area_J']:9.4f}"
               f"{row['wall_time_s']:8.0f}")
+    if args.docs:
+        write_text(args.docs, markdown(rows, args))
     return 0 if ok else 1
+
+
+def markdown(rows: list, args) -> str:
+    lines = [f"# Table S2 at {args.resolution} resolution" + (f" with {', '.join(args.set)}" if args.set else ""), "",
+             f"Written by `benchmarks/table_s2.py` on {datetime.date.today()} (model version {MODEL_VERSION}); 40 deg "
+             "beads unless the overrides say otherwise, 50 N. Seed FE and experiment: Table S2; friction energy: Text S1 "
+             "(about 0.013 J at 0.15).", "",
+             "| bead-bead friction | E_app MPa | seed FE | vs seed FE | experiment | loss factor | seed FE | experiment "
+             "| friction energy J | loop J |", "|" + " --- |" * 10]
+    for r in rows:
+        if r["status"] != "ok":
+            lines.append(f"| {r['bead_bead_friction']:.2f} | {r['status']}: {r['failure']} |" + " |" * 8)
+            continue
+        lines.append(f"| {r['bead_bead_friction']:.2f} | {r['E_app_MPa']:.1f} | {r['E_app_seed_FE_MPa']:.1f} | "
+                     f"{(r['E_app_MPa'] / r['E_app_seed_FE_MPa'] - 1) * 100:+.1f} % | {r['E_app_experiment_MPa']:.1f} | "
+                     f"{r['loss_factor']:.3f} | {r['loss_factor_seed_FE']:.2f} | {r['loss_factor_experiment']:.2f} | "
+                     f"{r['friction_energy_J']:.4f} | {r['loop_area_J']:.4f} |")
+    return "\n".join(lines) + "\n"
 
 
 if __name__ == "__main__":

@@ -6,9 +6,10 @@ Hidden-effect cases: measured data made by the full 11-bead beam (40 and 90
 deg, 50 N, 20 mm) with one effect hidden at a stated value, three repeats with
 5 % scatter (discrepancy/synthetic.py), then the workflow with every
 candidate; the negative control hides nothing, and one case hides two effects (for forward
-selection).  The seed's case: Table S2 (40
+selection).  The seed's cases: Table S2 (40
 deg, 50 N: E_app 229.9 MPa, loss factor 0.54, no std given, so the default 5 %
-applies) as a summary-only condition.  Writes OUT/<case>/ (the measured folder
+applies) as a summary-only condition, and the seed's FE at its bead-bead friction
+0.15 (242.6 MPa, 0.47) as another (seed_table_s2_fe).  Writes OUT/<case>/ (the measured folder
 and the workflow's output) and OUT/study.csv, one row per case: hidden change,
 verdict, named effect, calibrated value, gap norms before and after.
 """
@@ -47,8 +48,13 @@ HIDDEN = {
     # named bead_friction, then bead_modulus on top: 0.2345 and 0.785 GPa
     "hidden_friction_and_modulus": ["friction.bead_bead=0.25", "bead.youngs_modulus_GPa=0.95"],
 }
-# Table S2 (40 deg beads, 50 N): the experiment's apparent bending modulus and loss factor
+# Table S2 (40 deg beads, 50 N): the experiment's apparent bending modulus and loss factor, and the seed's FE at
+# its chosen bead-bead friction 0.15 (issue 30, item 4: the seed's two sets of numbers as two measured folders)
 TABLE_S2 = {"apparent_bending_modulus_MPa": 229.9, "loss_factor": 0.54}
+TABLE_S2_FE = {"apparent_bending_modulus_MPa": 242.6, "loss_factor": 0.47}
+SEED_CASES = {"seed_table_s2": ("(Table S2, the seed's experiment)", TABLE_S2, ""),
+              "seed_table_s2_fe": ("(Table S2, the seed's FE at bead-bead friction 0.15)", TABLE_S2_FE,
+                                   "[friction]\nbead_bead = 0.15\n")}
 
 
 def merged_rows(path: Path, rows: list[dict], order: list[str]) -> pd.DataFrame:
@@ -69,28 +75,31 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--resolution", choices=C.RESOLUTIONS, default="fast")
     ap.add_argument("--only", action="append")
+    ap.add_argument("--max-effects", choices=("1", "2"), default="2", help="passed to the workflow")
     args = ap.parse_args(argv)
     out = args.out
     base = out / "base.toml"
     write_text(base, f'[numerics]\nresolution = "{args.resolution}"\n')
     cache = out / "runs"
     rows = []
-    cases = list(HIDDEN) + ["seed_table_s2"]
+    cases = list(HIDDEN) + list(SEED_CASES)
     for name in cases:
         if args.only and name not in args.only:
             continue
         t0 = time.time()
         measured = out / name / "measured"
-        if name == "seed_table_s2":
-            write_text(measured / "a40_50N" / "conditions.toml", "[bead]\ncone_angle_deg = 40\n[test]\npretension_N = 50\n")
+        if name in SEED_CASES:
+            what, numbers, extra = SEED_CASES[name]
+            write_text(measured / "a40_50N" / "conditions.toml",
+                       "[bead]\ncone_angle_deg = 40\n[test]\npretension_N = 50\n" + extra)
             write_text(measured / "a40_50N" / "summary.csv", "quantity,value,std\n" + "".join(
-                f"{q},{v},\n" for q, v in TABLE_S2.items()))
-            hidden = ["(Table S2, the seed's experiment)"]
+                f"{q},{v},\n" for q, v in numbers.items()))
+            hidden = [what]
         else:
             hidden = HIDDEN[name]
             make(measured, CONDITIONS, hidden, base, seed=3, cache=cache)
         workflow(["--measured", str(measured), "--out", str(out / name / "result"), "--config", str(base),
-                  "--cache", str(cache)])
+                  "--cache", str(cache), "--max-effects", args.max_effects])
         res = json.loads((out / name / "result" / "discrepancy.json").read_text())
         rows.append({"case": name, "hidden": "; ".join(hidden) or "nothing", "verdict": res["verdict"],
                      "named_effect": " + ".join(res["named_effects"]),

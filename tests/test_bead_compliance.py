@@ -55,7 +55,7 @@ def test_the_flexibility_scales_as_one_over_the_modulus_and_interpolates_in_angl
 
 @pytest.mark.parametrize("geom, nu, key", [(BeadGeometry.from_mm(20, 15, 0.78, 40), NU, "bead.length_mm"),
                                            (BeadGeometry.from_mm(15, 15, 0.78, 40), 0.3, "bead.poisson_ratio"),
-                                           (BeadGeometry.from_mm(15, 15, 0.78, 25), NU, "bead.cone_angle_deg")])
+                                           (BeadGeometry.from_mm(15, 15, 0.78, 28), NU, "bead.cone_angle_deg")])
 def test_a_bead_the_fe_has_not_seen_is_refused_naming_the_key(geom, nu, key):
     with pytest.raises(ConfigError, match=key):
         BC.fe_flexibility(geom, E, nu)
