@@ -86,16 +86,7 @@ def main() -> int:
     # the commit's cases first (they are the longest); timings: never from the cache
     res = run_cases({**at_commit, **cases}, args.runs, runner=runner, workers=1 if args.alone else 2)
     ok = True
-    print(f"\n{'case':<22}{'status':>8}{'threads':>8}{'wall s':>9}{'steps':>9}{'steps/s':>9}{'dt s':>10}"
-          f"{'E_app':>8}{'eta':>8}  YADE log")
-    for name, r in res.items():
-        rec = r["record"]
-        m = r["metrics"] or {}
-        print(f"{name:<22}{r['status']:>8}{rec.get('omp_threads', threads.get(name, 1)):>8}"
-              f"{rec.get('wall_time_s', float('nan')):9.0f}{rec.get('steps', 0):9d}"
-              f"{rec.get('steps', 0) / max(rec.get('wall_time_s', 1), 1e-9):9.0f}{rec.get('dt_s', float('nan')):10.3g}"
-              f"{m.get('apparent_bending_modulus_MPa', float('nan')):8.1f}{m.get('loss_factor', float('nan')):8.3f}"
-              f"  {rec.get('yade_log', 'on (before it was recorded)')}")
+    print_runs(res, threads)
     for a in args.angles:
         b, n = res[f"a{a}_{args.resolution}_before"], res[f"a{a}_{args.resolution}_now"]
         if b["status"] != "ok" or n["status"] != "ok":
@@ -133,6 +124,20 @@ def main() -> int:
     return 0 if ok else 1
 
 
+def print_runs(res: dict, threads: dict) -> None:
+    """One line per case: status, threads, wall time, steps, steps/s, step, E_app, loss factor, YADE's log."""
+    print(f"\n{'case':<22}{'status':>8}{'threads':>8}{'wall s':>9}{'steps':>9}{'steps/s':>9}{'dt s':>10}"
+          f"{'E_app':>8}{'eta':>8}  YADE log")
+    for name, r in res.items():
+        rec = r["record"]
+        m = r["metrics"] or {}
+        print(f"{name:<22}{r['status']:>8}{rec.get('omp_threads', threads.get(name, 1)):>8}"
+              f"{rec.get('wall_time_s', float('nan')):9.0f}{rec.get('steps', 0):9d}"
+              f"{rec.get('steps', 0) / max(rec.get('wall_time_s', 1), 1e-9):9.0f}{rec.get('dt_s', float('nan')):10.3g}"
+              f"{m.get('apparent_bending_modulus_MPa', float('nan')):8.1f}{m.get('loss_factor', float('nan')):8.3f}"
+              f"  {rec.get('yade_log', 'on (before it was recorded)')}")
+
+
 def compare_with(args) -> int:
     """Today's model, and today's model with args.with_, on the same cases in the same run (timings never
     from the cache); judged: the extension's wall time against the target."""
@@ -145,12 +150,7 @@ def compare_with(args) -> int:
     res = run_cases(cases, args.runs, runner=lambda name, over: run_case(name, over, args.runs, force=True),
                     workers=1 if args.alone else 2)
     ok = True
-    print(f"\n{'case':<22}{'status':>8}{'wall s':>9}{'steps':>9}{'dt s':>10}{'E_app':>8}{'eta':>8}")
-    for name, r in res.items():
-        rec, m = r["record"], r["metrics"] or {}
-        print(f"{name:<22}{r['status']:>8}{rec.get('wall_time_s', float('nan')):9.0f}{rec.get('steps', 0):9d}"
-              f"{rec.get('dt_s', float('nan')):10.3g}{m.get('apparent_bending_modulus_MPa', float('nan')):8.1f}"
-              f"{m.get('loss_factor', float('nan')):8.3f}")
+    print_runs(res, {})
     for a in args.angles:
         n, w = res[f"a{a}_{args.resolution}_now"], res[f"a{a}_{args.resolution}_with"]
         if n["status"] != "ok" or w["status"] != "ok":

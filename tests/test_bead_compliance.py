@@ -38,9 +38,10 @@ def test_the_fe_script_reproduces_its_stored_result_on_a_coarse_mesh(cli, tmp_pa
     assert res.returncode == 0, res.stdout[-800:] + res.stderr[-800:]
     coarse = json.loads(out.read_text())["by_angle"]["90"]
     stored = table()["by_angle"]["90"]
-    # a coarser mesh of the same model is stiffer, by a few per cent (1.5 mm: 2-3 % at 40 deg)
+    # the same model within a few per cent: at 40 deg 1.5 mm gave 2.2 and 2.6 % more compliance than 1.0 mm (the
+    # straight-sided elements of a coarser mesh facet the round bead and lose some of its section)
     for key in ("axial_m_per_N", "rotation_per_moment_rad_per_Nm"):
-        assert 0.85 < coarse[key] / stored[key] < 1.0, key
+        assert abs(coarse[key] / stored[key] - 1) < 0.05, key
 
 
 def test_the_flexibility_scales_as_one_over_the_modulus_and_interpolates_in_angle():

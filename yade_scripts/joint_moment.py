@@ -14,7 +14,7 @@ the path is the quasi-static one, and the loop's area is what friction took (pri
 from __future__ import annotations
 
 import argparse
-import math
+import os
 import sys
 from pathlib import Path
 
@@ -105,5 +105,4 @@ def main(argv=None) -> int:
 if __name__ == "__main__":
     rc = run_main(main)
     sys.stdout.flush()
-    import os
-    os._exit(rc)
+    os._exit(rc)      # YADE's atexit handlers can hang or abort a headless run

@@ -383,6 +383,7 @@ class BeamTest:
         self.checks: dict = {}
         self.samples: list[Sample] = []
         self.contact_maps: list[dict] = []      # output.contact_maps (BeamTest._contact_map)
+        self._maps_done: set = set()            # the states already mapped
         self.string = None
         if needs_string_update(cfg["string"]):
             self.string = StringElements(beam, planned_tension_N=self.si.pretension)
@@ -625,7 +626,7 @@ class BeamTest:
         postprocess/contact_map.py): which parts of each joint carry the load as the beam bends."""
         if not self.cfg["output"]["contact_maps"]:
             return
-        done = self.__dict__.setdefault("_maps_done", set())
+        done = self._maps_done
         marks = [(f"loading {f * d_max * 1e3:g} mm", phase == "loading" and d >= f * d_max * (1 - 1e-6))
                  for f in CONTACT_MAP_FRACTIONS]
         marks.append(("after unloading", phase == "unloading" and d <= 1e-9 * max(1.0, d_max * 1e3)))

@@ -112,7 +112,7 @@ def write_deck(path: Path, mesh: dict, E: float, nu: float, geom: BeadGeometry, 
     for e, conn in enumerate(mesh["tets"], start=1):
         c = conn[GMSH_TO_CCX_TET10]
         lines.append(f"{e}, " + ", ".join(str(int(n)) for n in c))
-    lines += _nset("FEMALE", mesh["female"]) + _nset("MALE", mesh["male"])
+    lines += _nset("FEMALE", mesh["female"]) + _nset("MALE", mesh["male"]) + _nset("REFS", [ref, rot])
     lines += ["*MATERIAL, NAME=RESIN", "*ELASTIC", f"{E * 1e-6:.9g}, {nu:.9g}",
               "*SOLID SECTION, ELSET=BEAD, MATERIAL=RESIN",
               f"*RIGID BODY, NSET=MALE, REF NODE={ref}, ROT NODE={rot}",
@@ -126,8 +126,6 @@ def write_deck(path: Path, mesh: dict, E: float, nu: float, geom: BeadGeometry, 
     else:
         lines.append(f"{ref}, 2, 1.0")
     lines += ["*NODE PRINT, NSET=REFS", "U", "*END STEP"]
-    lines[lines.index("*MATERIAL, NAME=RESIN"):lines.index("*MATERIAL, NAME=RESIN")] = \
-        ["*NSET, NSET=REFS", f"{ref}, {rot}"]
     path.write_text("\n".join(lines) + "\n")
 
 

@@ -16,7 +16,8 @@ from yade_env import O  # noqa: E402
 
 from ccpj import config as C  # noqa: E402
 from ccpj.bead_compliance import joint_compliance, joint_springs  # noqa: E402
-from protocol import BeamTest, make_engines, newton  # noqa: E402
+from protocol import BeamTest, make_engines  # noqa: E402
+from joint_moment import settle  # noqa: E402
 from beam_assembly import build_beam  # noqa: E402
 
 from yade.minieigenHP import Vector3 as V3  # noqa: E402
@@ -35,13 +36,8 @@ FORCE, MOMENT = 1.0, 0.01          # N, N m: small against the 50 N pretension (
 
 
 def at_rest() -> tuple:
-    """Run damped until the free bead stops; its position and orientation."""
-    nw = newton()
-    nw.damping = 0.3
-    for _ in range(400):
-        test._run(200)
-        if test.mon.kinetic_energy() < 1e-13:
-            break
+    """Run damped until the free bead stops (joint_moment.settle); its position and orientation."""
+    settle(test)
     st = O.bodies[tip].state
     return V3(st.pos), st.ori
 
