@@ -117,8 +117,9 @@ class FrictionByPair:
     du_t the relative tangential displacement of the contact's two material points (each carried by its
     body's motion from where the contact point was at the last sample; a string segment's point by its two
     nodes).  An estimate: it takes each sample's motion as one straight move, and a contact made or lost
-    within a sample counts from or to its nearest sample.  Its sum is printed against YADE's total in
-    run.json (friction_by_pair), which is the check on it."""
+    within a sample counts from or to its nearest sample.  run.json's energy books carry the three beside
+    YADE's total (friction_dissipation_J), which is the check on their sum (fast 40 deg, 50 N: 17.872 +
+    0.000 + 0.348 mJ against 18.225 mJ)."""
 
     def __init__(self, beam, probe_ids, connection_ids):
         self.probe, self.connections = set(probe_ids), set(connection_ids)
