@@ -68,18 +68,18 @@ def fe_flexibility(geom, E: float, nu: float) -> tuple[float, float]:
         have = {"bead.length_mm": geom.length, "bead.outer_diameter_mm": 2 * geom.outer_radius,
                 "bead.inner_diameter_mm": 2 * geom.inner_radius}[key] * 1e3
         if abs(have - mm) > 1e-6:
-            raise ConfigError(f"{key} = {_fmt(have)}:  bead.body_flexibility > 0 has a single-bead FE only for "
-                              f"{mm:g} mm (Table S1); run fe_reference/single_bead/bead_fe.py at this geometry first")
+            raise ConfigError(f"{key} = {_fmt(have)}: with bead.body_flexibility > 0 it must be {mm:g} mm (Table S1), "
+                              f"the only bead the single-bead FE (fe_reference/single_bead) is stored for")
     if abs(nu - FE_POISSON) > 1e-9:
-        raise ConfigError(f"bead.poisson_ratio = {_fmt(nu)}:  bead.body_flexibility > 0 has a single-bead FE only for "
-                          f"{FE_POISSON:g} (Table S1)")
+        raise ConfigError(f"bead.poisson_ratio = {_fmt(nu)}: with bead.body_flexibility > 0 it must be "
+                          f"{FE_POISSON:g} (Table S1), the resin the single-bead FE is stored for")
     table = _fe_table()
     by = sorted((float(a), v) for a, v in table["by_angle"].items())
     angles = [a for a, _ in by]
     deg = math.degrees(geom.cone_angle)
     if not angles[0] - 1e-9 <= deg <= angles[-1] + 1e-9:
-        raise ConfigError(f"bead.cone_angle_deg = {_fmt(deg)}:  bead.body_flexibility > 0 has a single-bead FE for "
-                          f"{angles[0]:g}-{angles[-1]:g} deg only")
+        raise ConfigError(f"bead.cone_angle_deg = {_fmt(deg)}: with bead.body_flexibility > 0 it must be in "
+                          f"[{angles[0]:g}, {angles[-1]:g}] deg, the angles the single-bead FE is stored for")
     scale = table["youngs_modulus_Pa"] / E
     c_ax = float(np.interp(deg, angles, [v["axial_m_per_N"] for _, v in by])) * scale
     c_rot = float(np.interp(deg, angles, [v["rotation_per_moment_rad_per_Nm"] for _, v in by])) * scale
