@@ -47,6 +47,19 @@ def settle(test: BeamTest, max_chunks: int = 400) -> None:
             return
 
 
+def two_bead_joint(overrides: list[str]) -> tuple:
+    """The joint of this experiment: two beads (the base held), no gravity, the string pulled to its
+    pretension and held; returns (cfg, beam, test)."""
+    cfg = C.load(None, ["bead.count=2", "test.gravity=false"] + list(overrides))
+    check_body(cfg)
+    O.reset()
+    make_engines(cfg)
+    beam = build_beam(cfg)
+    test = BeamTest(cfg, beam)
+    test.pretension()
+    return cfg, beam, test
+
+
 def string_length(beam) -> float:
     ids = [beam.anchor_id] + beam.node_ids
     pts = np.array([[O.bodies[i].state.pos[k] for k in range(3)] for i in ids])
@@ -64,13 +77,7 @@ def main(argv=None) -> int:
         raise C.ConfigError(f"--moment-Nm = {args.moment_Nm}: must be > 0")
     if args.increments < 2:
         raise C.ConfigError(f"--increments = {args.increments}: at least 2")
-    cfg = C.load(None, ["bead.count=2", "test.gravity=false"] + args.set)
-    check_body(cfg)
-    O.reset()
-    make_engines(cfg)
-    beam = build_beam(cfg)
-    test = BeamTest(cfg, beam)
-    test.pretension()
+    cfg, beam, test = two_bead_joint(args.set)
     O.energy.clear()
     O.trackEnergy = True
     settle(test)

@@ -14,23 +14,15 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "yade_scripts"))
 import yade_env  # noqa: E402,F401
 from yade_env import O  # noqa: E402
 
-from ccpj import config as C  # noqa: E402
 from ccpj.bead_compliance import joint_compliance, joint_springs  # noqa: E402
-from protocol import BeamTest, make_engines  # noqa: E402
-from joint_moment import settle  # noqa: E402
-from beam_assembly import build_beam  # noqa: E402
+from joint_moment import settle, two_bead_joint  # noqa: E402
 
 from yade.minieigenHP import Vector3 as V3  # noqa: E402
 
 angle = sys.argv[1] if len(sys.argv) > 1 else "40"
 flexibility = sys.argv[2] if len(sys.argv) > 2 else "0"
-cfg = C.load(None, ["numerics.resolution=fast", f"bead.cone_angle_deg={angle}", "bead.count=2",
-                    "test.gravity=false", f"bead.body_flexibility={flexibility}"])
-O.reset()
-make_engines(cfg)
-beam = build_beam(cfg)
-test = BeamTest(cfg, beam)
-test.pretension()
+cfg, beam, test = two_bead_joint(["numerics.resolution=fast", f"bead.cone_angle_deg={angle}",
+                                  f"bead.body_flexibility={flexibility}"])
 tip = beam.tip_id
 FORCE, MOMENT = 1.0, 0.01          # N, N m: small against the 50 N pretension (the joint stays closed)
 
