@@ -121,8 +121,8 @@ class FrictionByPair:
     YADE's total (friction_dissipation_J), which is the check on their sum (fast 40 deg, 50 N: 17.872 +
     0.000 + 0.348 mJ against 18.225 mJ)."""
 
-    def __init__(self, beam, probe_ids, connection_ids):
-        self.probe, self.connections = set(probe_ids), set(connection_ids)
+    def __init__(self, beam):
+        self.probe, self.connections = set(beam.probe_ids), set(beam.connection_ids)
         self.indenter = beam.indenter_id
         self.nodes = set(beam.node_ids) | {beam.anchor_id}
         self.prev: dict = {}
@@ -174,12 +174,12 @@ class FrictionByPair:
             cp = g.contactPoint
             old = prev.get((id1, id2))
             if old is not None:
-                fs0, es0, a1, a2, cp0 = old
-                du = (self._where(a2) - cp0) - (self._where(a1) - cp0)
+                fs0, es0, a1, a2 = old
+                du = self._where(a2) - self._where(a1)      # both points sat on the contact point then
                 n = g.normal
                 du_t = du - n * du.dot(n)
                 self.total[cls] += -0.5 * (fs + fs0).dot(du_t) - (es - es0)
-            now[(id1, id2)] = (V3(fs), es, self._anchor(id1, cp), self._anchor(id2, cp), V3(cp))
+            now[(id1, id2)] = (V3(fs), es, self._anchor(id1, cp), self._anchor(id2, cp))
         self.prev = now
 
 
@@ -562,7 +562,7 @@ class BeamTest:
         O.energy.clear()
         O.trackEnergy = True
         if self.cfg["output"]["friction_by_pair"]:
-            self.mon.friction_by_pair = FrictionByPair(self.beam, self.beam.probe_ids, self.beam.connection_ids)
+            self.mon.friction_by_pair = FrictionByPair(self.beam)
             self.mon.friction_by_pair.update()          # the contacts' state at the cycle's start
         self.w_load_max = 0.0           # the largest loading work so far (the drift guard's scale)
         c0 = self.mon.contacts()
