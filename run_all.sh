@@ -65,7 +65,12 @@ metrics_rc=0
 if [[ ${#ok_runs[@]} -gt 0 ]]; then $PY postprocess/metrics.py "${ok_runs[@]}" || metrics_rc=$?; fi
 
 echo "== report"
-$PY postprocess/report.py --runs "$runs" --out reports || exit 1
+sections=()
+if [[ -d "$runs/sweeps" ]] && ls "$runs"/sweeps/*/results.csv >/dev/null 2>&1; then
+  $PY -m sweep.report --sweeps "$runs/sweeps" --out reports --section >/dev/null || exit 1
+  sections+=(--section reports/sweeps_section.html)
+fi
+$PY postprocess/report.py --runs "$runs" --out reports "${sections[@]}" || exit 1
 if [[ -n "$screenshot" ]]; then
   echo "== screenshot (reports/index.png)"
   "$here/install_deps.sh" --with-chromium || exit 1

@@ -37,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ccpj.config import ConfigError, _fmt
+from ccpj.errors import ConfigError, fmt_number as _fmt
 
 FE_RESULTS = Path(__file__).resolve().parents[1] / "fe_reference" / "single_bead" / "results.json"
 # m: the smallest edge-ring probe of a compliant bead.  A probe's radius is geometry only (its stiffness is set

@@ -25,7 +25,8 @@ from functools import cached_property
 
 import numpy as np
 
-from ccpj.config import ConfigError, _fmt, si
+from ccpj.errors import ConfigError, fmt_number as _fmt
+from ccpj.si_units import si
 
 
 @dataclass(frozen=True)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 
-from ccpj.config import ConfigError
+from ccpj.errors import ConfigError
 
 EXIT_BAD_INPUT = 2
 EXIT_UNSTABLE = 3

@@ -51,7 +51,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ccpj.config import ConfigError
+from ccpj.errors import ConfigError
 
 OGDEN_TABLE_S3 = {"mu_Pa": (2.676e10, -4.185e10, 1.536e10), "alpha": (8.961, 7.504, 4.722)}
 IWAN_ELEMENTS = 8                 # Jenkins elements of the hysteretic law (see the module note)

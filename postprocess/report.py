@@ -10,9 +10,11 @@ writes, each PNG with the CSV behind it:
     table_s2.csv         experiment, seed FE and this model (Table S2)
     summary.csv          one row per run
     index.html           all of it, with the resolved configurations and versions
-and, when --sweeps (default RUNS/sweeps) holds sweeps, their figures and the
-seed's trends judged from them (sweep/report.py: sweep_<table>.png, trends.csv).
-Run folders below the sweeps are not listed among the runs.
+and any HTML sections other tools wrote for it (--section FILE, repeatable): the sweeps' figures and
+the seed's trends judged from them come that way, written by ``python3 -m sweep.report --section``
+(sweep_<table>.png, trends.csv, sweeps_section.html, beside index.html).  The report reads those
+files and imports nothing of sweep/: the data flows down the floors, from the sweeps' results to
+their page to this one.  Run folders below RUNS/sweeps are not listed among the runs.
 """
 from __future__ import annotations
 
@@ -31,6 +33,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from ccpj import config as C  # noqa: E402
+from ccpj.cli import run_main  # noqa: E402
 from ccpj.half_space import check_contacts, summary_line  # noqa: E402
 from ccpj.io import save_figure, write_csv, write_text  # noqa: E402
 
@@ -234,7 +237,7 @@ def discrepancy_section(study: Path, out: Path) -> str:
             f"<div class='wide'>{body}</div>")
 
 
-def write_report(runs, out: Path, sweeps: Path | None = None, discrepancy: Path | None = None,
+def write_report(runs, out: Path, sections: list[Path] = (), discrepancy: Path | None = None,
                  axial: Path | None = None, string_laws: Path | None = None) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     figs = [f for f in (figure_loops(runs, out), figure_tension(runs, out)) if f]
@@ -259,9 +262,8 @@ def write_report(runs, out: Path, sweeps: Path | None = None, discrepancy: Path 
         parts.append("<h2>Table S2: experiment, seed FE, this model</h2>" + _table_html(s2))
     for f in figs:
         parts.append(f"<h2>{html.escape(f)}</h2><img src='{f}'>")
-    if sweeps is not None and sweeps.is_dir():
-        from sweep.report import section
-        parts.append(section(sweeps, out))
+    for path in sections:
+        parts.append(path.read_text())
     if discrepancy is not None and (discrepancy / "study.csv").is_file():
         parts.append(discrepancy_section(discrepancy, out))
     from postprocess.axial_report import axial_section, string_laws_section
@@ -285,21 +287,26 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--runs", type=Path, default=Path("runs"))
     ap.add_argument("--out", type=Path, default=Path("reports"))
-    ap.add_argument("--sweeps", type=Path, help="folder of sweeps (<table>/results.csv) to report with their "
-                                                 "trends (default: RUNS/sweeps when it exists)")
+    ap.add_argument("--section", type=Path, action="append", default=[],
+                    help="an HTML section another tool wrote for this page, its links relative to --out "
+                         "(python3 -m sweep.report --section); repeatable")
     ap.add_argument("--discrepancy", type=Path, help="the discrepancy study's folder (default: RUNS/discrepancy)")
     args = ap.parse_args(argv)
-    sweeps = args.sweeps or args.runs / "sweeps"
+    for path in args.section:
+        if not path.is_file():
+            raise C.ConfigError(f"--section {path}: no such file (python3 -m sweep.report --sweeps DIR --out "
+                                f"{args.out} --section writes it)")
+    sweeps = args.runs / "sweeps"
     disc = args.discrepancy or args.runs / "discrepancy"
     axial, laws = args.runs / "axial", args.runs / "string_laws"
     # run_all.sh --quick writes its fast-resolution runs to RUNS/quick and reports them on their own: in the
     # main report they would sit beside the default-resolution runs of the same cases
     quick = args.runs / "quick"
     runs = load_runs(args.runs, skip=[sweeps, disc, axial, laws, quick])
-    print(f"report: {write_report(runs, args.out, sweeps, disc, axial, laws)} ({len(runs)} runs"
-          + (f", sweeps of {sweeps}" if sweeps.is_dir() else "") + ")")
+    print(f"report: {write_report(runs, args.out, args.section, disc, axial, laws)} ({len(runs)} runs"
+          + (f", {len(args.section)} sections" if args.section else "") + ")")
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_main(main))

@@ -126,11 +126,15 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--sweeps", type=Path, required=True, help="folder of sweep folders (each with results.csv)")
     ap.add_argument("--out", type=Path, required=True, help="where the figures, trends.csv and sweeps.html go")
+    ap.add_argument("--section", action="store_true",
+                    help="also write OUT/sweeps_section.html, the body alone, for postprocess/report.py --section")
     args = ap.parse_args(argv)
     body = section(args.sweeps, args.out)
     if not body:
         raise C.ConfigError(f"--sweeps {args.sweeps}: no <table>/results.csv below it")
     write_text(args.out / "sweeps.html", f"<!doctype html><meta charset='utf-8'><title>CCPJ-DEM sweeps</title>{STYLE}{body}")
+    if args.section:
+        write_text(args.out / "sweeps_section.html", body)
     print(f"{args.out / 'sweeps.html'}")
     return 0
 
