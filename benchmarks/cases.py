@@ -66,11 +66,20 @@ def rel(a: float, b: float) -> float:
     return (a - b) / b if b else float("nan")
 
 
-def residual_resolution(metrics: dict, base: dict) -> str:
-    """The residual travel's change in mm beside the spacing of the samples it is read between
-    (postprocess/metrics.py residual_displacement_bracket_mm): a change smaller than that spacing is
-    below what the curve resolves, whatever its percentage; a larger one is the beam's, not the
-    sampling's (the 90 deg residual, about 0.02 mm, is read between samples about 0.003 mm apart)."""
-    change = metrics["residual_displacement_mm"] - base["residual_displacement_mm"]
+RESIDUAL_FLOOR_MM = 0.01   # 0.05 % of the 20 mm stroke: below it a residual travel is "about zero" (issue 31)
+
+
+def residual_check(metrics: dict, base: dict, rel_limit: float) -> tuple[bool, str]:
+    """Does the residual travel reproduce?  Decided in issue 31: when it changes by at most rel_limit
+    (3 % in the quasi-static check) or at most RESIDUAL_FLOOR_MM, whichever is larger; a relative
+    tolerance alone fails on a figure that is about zero (the 90 deg residual, 0.017-0.024 mm).
+    Returns the verdict and the text printed with the result: the change in mm, the rule's bound, and
+    the spacing of the samples it is read between (postprocess/metrics.py
+    residual_displacement_bracket_mm), below which the curve does not resolve a change."""
+    x, y = metrics["residual_displacement_mm"], base["residual_displacement_mm"]
+    change = x - y
+    bound = max(rel_limit * abs(y), RESIDUAL_FLOOR_MM)
+    good = abs(change) <= bound
     spacing = max(metrics["residual_displacement_bracket_mm"], base["residual_displacement_bracket_mm"])
-    return f" [{change:+.4f} mm; samples {spacing:.3f} mm apart there]"
+    return good, (f" [{change:+.4f} mm, allowed {bound:.4f} mm ({rel_limit * 100:g} % or {RESIDUAL_FLOOR_MM:g} mm, "
+                  f"whichever is larger): {'ok' if good else 'OUT'}; samples {spacing:.3f} mm apart there]")

@@ -1,7 +1,8 @@
 """Issue 10, item 4: resolution convergence of the bending cycle (40 and 90 deg, 50 N):
 E_app, loss factor, loop area, F(20 mm), residual travel, friction energy and chatter at
 fast, default and fine, and the differences of fast and default against fine (targets:
-default within 5 %, 0.03 on the loss factor).
+default within 5 %, 0.03 on the loss factor; the residual travel within 5 % or 0.01 mm, whichever is
+larger: issue 31's rule for a figure that is about zero, with this benchmark's 5 %).
 
     /usr/bin/python3.11 benchmarks/convergence.py [--runs runs/convergence] [--resolutions fast default fine]
 
@@ -13,7 +14,7 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from cases import ROOT, rel, residual_resolution, run_cases  # noqa: E402
+from cases import ROOT, rel, residual_check, run_cases  # noqa: E402
 
 FIGS = [("apparent_bending_modulus_MPa", "E_app MPa"), ("loss_factor", "eta"), ("W_D_J", "W_D mJ"),
         ("force_at_max_displacement_N", "F(20) N"), ("residual_displacement_mm", "resid mm"),
@@ -61,11 +62,12 @@ def main() -> int:
                 for k, lab in FIGS[:-1]:
                     d = m[k] - f[k] if k == "loss_factor" else rel(m[k], f[k])
                     good = abs(d) <= (TOL_ETA if k == "loss_factor" else TOL)
+                    why = "" if good else " (OUT)"
+                    if k == "residual_displacement_mm":
+                        good, why = residual_check(m, f, TOL)
                     if lvl == "default":
                         ok &= good
-                    parts.append(f"{lab} {d * (1 if k == 'loss_factor' else 100):+.3g}{'' if k == 'loss_factor' else ' %'}"
-                                 f"{'' if good else ' (OUT)'}"
-                                 + (residual_resolution(m, f) if k == "residual_displacement_mm" else ""))
+                    parts.append(f"{lab} {d * (1 if k == 'loss_factor' else 100):+.3g}{'' if k == 'loss_factor' else ' %'}{why}")
                 print(f"  {a} deg {lvl:>8}: " + "; ".join(parts))
     return 0 if ok else 1
 

@@ -2,7 +2,8 @@
 50 N: the cycle as configured, with the indenter speed halved, with the time step
 halved, and with the beads' true mass (numerics.bead_density_scale = 1); then the
 changes of E_app, loss factor, loop area, F(20 mm) and residual travel (limits 3 %,
-0.02 on the loss factor), and per run the chatter (RMS of the loading force about its
+0.02 on the loss factor; the residual travel reproduces when it changes by at most 3 % or at most
+0.01 mm, whichever is larger, issue 31), and per run the chatter (RMS of the loading force about its
 1 mm running mean between 2 and 19 mm, limit 3 %), the peak kinetic energy
 (limit 1 % of the loading work), the energy books (limit 3 %) and the resin damping's
 share of the loop.  With --with-120 also the 120 N cycles (run through, same per-run
@@ -18,7 +19,7 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from cases import ROOT, rel, residual_resolution, run_cases  # noqa: E402
+from cases import ROOT, rel, residual_check, run_cases  # noqa: E402
 
 from ccpj.config import PARAMS  # noqa: E402
 
@@ -86,11 +87,11 @@ def main() -> int:
                 x, y = r["metrics"][k], base["metrics"][k]
                 d = x - y if k == "loss_factor" else rel(x, y)
                 good = abs(d) <= (LIMIT_ETA if k == "loss_factor" else LIMIT_REL)
+                if k == "residual_displacement_mm":
+                    good, why = residual_check(r["metrics"], base["metrics"], LIMIT_REL)
                 ok &= good
                 parts.append(f"{lab} {d:+.4f}" if k == "loss_factor" else f"{lab} {d * 100:+.2f} %")
-                parts[-1] += "" if good else " (OUT)"
-                if k == "residual_displacement_mm":
-                    parts[-1] += residual_resolution(r["metrics"], base["metrics"])
+                parts[-1] += why if k == "residual_displacement_mm" else ("" if good else " (OUT)")
             # not a target: the loop less its resin damping share (the nearest figure to a slow test's loop);
             # shown because the 90 deg loop's damping share moves with the speed (README, known limits)
             fr = [q["metrics"]["W_D_J"] * (1 - q["record"]["energy_books"]["damping_fraction_of_loop"]) for q in (r, base)]
