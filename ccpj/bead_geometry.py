@@ -78,6 +78,20 @@ class BeadGeometry:
                               f"rounded edges would not fit on its faces; allowed: < {rmax * mm:.4g} mm at this geometry")
 
     # ------------------------------------------------------------ derived
+    def seating_gap_free_motion(self, gap_at_rim: float) -> tuple[float, float]:
+        """How far a joint with a seating gap (bead.seating_gap_mm: zero at the male tip, gap_at_rim at
+        the rim, growing linearly in between along the face's normal) can move as a rigid body before
+        its face bears, returned as (rotation in rad, axial travel in m).
+
+        Rotation: the joint pivots on its tip ring (rho = Ri) at the compressed side.  A point of that
+        side's meridian, a distance s = (rho - Ri) / sin(alpha) along the face from the pivot, moves
+        towards its seat by theta s, and its gap is gap_at_rim (rho - Ri) / (Ro - Ri): both linear in
+        s, so the whole meridian closes at once, at theta = gap_at_rim sin(alpha) / (Ro - Ri).
+        Axial: a closing axial travel dx shortens the face's normal gap by dx sin(alpha), so the rim
+        closes at dx = gap_at_rim / sin(alpha).  (90 deg: the flat face, gap / (Ro - Ri) and the gap.)"""
+        sin_a = math.sin(self.cone_angle)
+        return gap_at_rim * sin_a / (self.outer_radius - self.inner_radius), gap_at_rim / sin_a
+
     @property
     def cone_depth(self) -> float:
         """h = Ro / tan(alpha): axial depth of the cone to its (virtual) apex."""

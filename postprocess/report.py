@@ -217,9 +217,12 @@ def _overlap_diagnosis(run) -> str:
 
 
 def _table_html(df: pd.DataFrame) -> str:
-    # wide tables scroll inside their box instead of running off the page
-    return "<div class='wide'>" + df.to_html(index=False, float_format=lambda x: f"{x:.4g}", na_rep="-",
-                                             border=0, classes="t") + "</div>"
+    """A table that fits a 1280 px window: headers wrap at their words (an underscore does not break,
+    a space does), and anything still wider scrolls inside its box instead of running off the page.
+    The CSV beside it keeps the column names as they are."""
+    shown = df.rename(columns=lambda c: str(c).replace("_", " "))
+    return "<div class='wide'>" + shown.to_html(index=False, float_format=lambda x: f"{x:.4g}", na_rep="-",
+                                                border=0, classes="t") + "</div>"
 
 
 
@@ -247,7 +250,8 @@ def write_report(runs, out: Path, sections: list[Path] = (), discrepancy: Path |
     write_csv(out / "table_s2.csv", s2)
     parts = ["<!doctype html><meta charset='utf-8'><title>CCPJ-DEM report</title>",
              "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}"
-             "table.t{border-collapse:collapse;font-size:13px}table.t td,table.t th{padding:3px 8px;border-bottom:1px solid #ddd}"
+             "table.t{border-collapse:collapse;font-size:13px}table.t td,table.t th{padding:3px 6px;border-bottom:1px solid #ddd}"
+             "table.t th{white-space:normal;max-width:7em;overflow-wrap:anywhere;vertical-align:bottom}"
              ".wide{overflow-x:auto}.fail{color:#b00}img{max-width:100%;border:1px solid #eee;margin:6px 0}pre{background:#f6f6f6;padding:8px;font-size:12px;overflow:auto}</style>",
              "<h1>CCPJ-DEM study report</h1>"]
     failed = summ[summ["status"] != "ok"] if len(summ) else summ
@@ -257,7 +261,9 @@ def write_report(runs, out: Path, sections: list[Path] = (), discrepancy: Path |
             f"<li class='fail'><b>{html.escape(str(r.run))}</b>: {html.escape(str(r.failure))}"
             f"{html.escape(diagnosis.get(r.run, ''))}</li>" for r in failed.itertuples()) + "</ul>")
     # the reasons of failures are listed above; the table stays narrow
-    parts.append("<h2>Runs</h2>" + _table_html(summ.drop(columns=["failure"], errors="ignore")))
+    # the figures a reader compares; steps, W_S and the model version stay in summary.csv
+    parts.append("<h2>Runs</h2>" + _table_html(summ.drop(columns=["failure", "steps", "W_S_J", "model_version"],
+                                                         errors="ignore")))
     if len(s2):
         parts.append("<h2>Table S2: experiment, seed FE, this model</h2>" + _table_html(s2))
     for f in figs:

@@ -478,6 +478,23 @@ class BeamTest:
             self.timestep.update(allow_raise=True)
         self.settle()
 
+    def misalignment_sag(self) -> float:
+        """m: how far the tip may move along gravity when every joint's seating gap closes
+        (BeadGeometry.seating_gap_free_motion), on top of the seated beam's MAX_TIP_SAG.  Across the
+        beam (bending) each joint's free rotation times its lever to the tip bead's centroid; along
+        it (the axial rig) the joints' free axial travels add up.  An upper bound: the pretension
+        closes part of the gaps before gravity comes on, and the resin's give is in MAX_TIP_SAG."""
+        b = self.beam
+        if not b.seating_gaps_mm:
+            return 0.0
+        L, n = b.geom.length, len(b.bead_ids)
+        tip_x = (n - 1) * L + b.centroid_x
+        total = 0.0
+        for j, gap_mm in enumerate(b.seating_gaps_mm):             # joint j: between beads j and j + 1
+            rotation, axial = b.geom.seating_gap_free_motion(gap_mm * 1e-3)
+            total += axial if self.gravity_axis == 0 else rotation * (tip_x - (j + 1) * L)
+        return total
+
     def settle(self, max_time: float = 0.3) -> None:
         """Damped rest under gravity and the held string; then the stability checks."""
         t0 = O.time
@@ -494,10 +511,12 @@ class BeamTest:
         self.timestep.update(allow_raise=True)      # the jammed beam's own contacts set the step from here
         c = self.mon.contacts()
         sag = self.tip_rest - self.mon.tip_height(self.gravity_axis)      # along gravity: bending z, axial x
+        sag_limit = MAX_TIP_SAG + self.misalignment_sag()
         tb, tt = self.mon.tension_base(), self.mon.tension_tip()
         mismatch = abs(tt - tb) / max(tb, 1e-9) if tb > 0 else 0.0
         self.checks["at_rest"] = {
-            "tip_sag_mm": sag * 1e3, "tip_sag_limit_mm": MAX_TIP_SAG * 1e3,
+            "tip_sag_mm": sag * 1e3, "tip_sag_limit_mm": sag_limit * 1e3,
+            "tip_sag_from_seating_gaps_mm": self.misalignment_sag() * 1e3,
             "tension_base_N": tb, "tension_tip_N": tt, "tension_mismatch": mismatch,
             "tension_mismatch_limit": MAX_TENSION_MISMATCH,
             "max_probe_overlap_mm": c["max_pen"] * 1e3, "kinetic_energy_J": self.mon.kinetic_energy(),
@@ -505,9 +524,10 @@ class BeamTest:
         }
         acc = self.mon.check_overlap(c, "after pretension")
         self.checks["at_rest"].update({k: acc[k] for k in ("max_overlap_to_half_space", "max_overlap_to_probe_radius")})
-        if sag > MAX_TIP_SAG:
+        if sag > sag_limit:
+            gaps = (f" + {self.misalignment_sag() * 1e3:.3f} mm its seating gaps allow" if self.beam.seating_gaps_mm else "")
             raise SimulationError(f"after pretension the tip sinks {sag * 1e3:.3f} mm under self-weight "
-                                  f"(> {MAX_TIP_SAG * 1e3} mm): the beam does not hold its shape")
+                                  f"(> {MAX_TIP_SAG * 1e3} mm{gaps}): the beam does not hold its shape")
         if self.si.pretension > 0 and mismatch > MAX_TENSION_MISMATCH:
             raise SimulationError(f"at rest the tip tension {tt:.2f} N differs from the base {tb:.2f} N by "
                                   f"{mismatch * 100:.1f} % (> {MAX_TENSION_MISMATCH * 100:.0f} %)")
