@@ -460,7 +460,12 @@ def to_toml(cfg: dict) -> str:
 #    over 1 mm with a sin^2 blend (numerics.liftoff_blend_mm, ccpj/stroke.py): the 40 deg residual travel, read
 #    where the beam lifts off the indenter, moved +3.2 % when the speed was halved (default, 50 N).  With the
 #    slow zone set to 0 the cycle is version 8's to the bit.
-MODEL_VERSION = 10
+# 11: the bore guide rings 1.0 mm inside each bore end, the string's nodes 0.5 mm (ccpj/contact_layout.py
+#    GUIDE_INSET, STRING_NODE_INSET; until 10 both 0.5 mm), and the string threaded at its pretension before the
+#    pull tops it up (yade_scripts/protocol.py BeamTest._thread_at_tension): a guide no longer sits on a kink
+#    of the string.  The Ogden 40 deg cycle (drift guard at 17.6 mm until 10) and the 10 N one (15.1 mm) run
+#    through with closed books (fast: -0.00 %); the fast 40 deg beam at 50 N: E_app 382.6 -> 371.6 MPa.
+MODEL_VERSION = 11
 
 
 def config_hash(cfg: dict) -> str:

@@ -116,7 +116,18 @@ GUIDE_RADIUS = 0.15e-3            # m
 # default 40 deg beam at 120 N squeezed its string between two guides of the base bead at 19.96 mm: its joint's
 # bores were 0.56 mm out of line and the kinked string pressed 44 N on each of the two (issue 10).
 GUIDES_PER_RING = 12
-GUIDE_INSET = 0.5e-3              # m, guide rings sit this far inside each bore end
+# Where the guide rings sit, and where the string's nodes sit (yade_scripts/beam_assembly.py _build_string):
+# not in the same planes.  A guide on a GridConnection hands over to the next segment when its projection
+# passes a node, and where the string kinks there (out of a bore, across an opened joint) the new segment's
+# overlap is not the old one's: 0.5 kn (d_new^2 - d_old^2) of energy appears at each hand-over (~0.4 mJ for a
+# guide at 15 N).  With the rings on the node planes every slide of the string through a bore did that; the
+# Ogden string (12.6 % strain at 50 N, against the linear one's 5.2 %) slid far enough for it to pump the
+# bent 40 deg beam into ringing (the drift guard at 17.6 mm), and so did the 10 N beam at 15.1 mm.  The rings
+# sit 0.5 mm deeper than the nodes, on the bore's inner segment, and the string is threaded at its
+# pretension (yade_scripts/protocol.py BeamTest.pretension) so that it does not slide 9-21 mm through the
+# bores to get there: a node then meets a guide only if the string slides 0.5 mm in a test (model version 11).
+GUIDE_INSET = 1.0e-3              # m, guide rings sit this far inside each bore end
+STRING_NODE_INSET = 0.5e-3        # m, the string's nodes: each joint is crossed by its own 1 mm segment
 INDENTER_SECTOR = math.radians(60)  # outer-cylinder facets within +-60 deg of the top
 MAX_EDGE_STRIP_FRACTION = 0.4       # of the face: the interior bands keep at least 20 %
 INDENTER_RADIUS = 2.0e-3            # m, rounded edge of the acrylic indenter plate

@@ -33,7 +33,7 @@ from yade.gridpfacet import gridNode, gridConnection
 from ccpj.bead_compliance import COMPLIANT_EDGE_PROBE_RADIUS, with_body_compliance
 from ccpj.bead_geometry import BeadGeometry
 from ccpj.config import SI, si
-from ccpj.contact_layout import GUIDE_INSET, GUIDE_RADIUS, INDENTER_RADIUS, RESOLUTIONS, BeadLayout, bead_layout
+from ccpj.contact_layout import GUIDE_RADIUS, STRING_NODE_INSET, INDENTER_RADIUS, RESOLUTIONS, BeadLayout, bead_layout
 from ccpj.string_law import string_area
 
 from yade.minieigenHP import Vector3 as V3  # noqa: E402
@@ -305,8 +305,8 @@ def build_beam(cfg: dict) -> Beam:
 
 
 def _build_string(beam: Beam, mats: dict) -> None:
-    """Nodes at the back bore end of the base bead, at both guide planes of every bead
-    (GUIDE_INSET inside each bore end) and at the tip's front bore end.  So each joint is
+    """Nodes at the back bore end of the base bead, STRING_NODE_INSET inside both ends of every
+    bead's bore (0.5 mm outside its guide rings: ccpj/contact_layout.py) and at the tip's front bore end.  So each joint is
     crossed by its own short segment, from one bead's front guides to the next bead's back
     guides, which runs diagonally when the joint opens and shifts the two bores sideways, as
     the cord does.  (Until issue 10 one node sat at each joint, shared by both bores: an
@@ -315,7 +315,7 @@ def _build_string(beam: Beam, mats: dict) -> None:
     geom, n, L = beam.geom, s.bead_count, beam.geom.length
     hb = geom.bore_offset
     rs = s.string_radius
-    xs = [hb] + [x for k in range(n) for x in (k * L + hb + GUIDE_INSET, (k + 1) * L + hb - GUIDE_INSET)] + [n * L + hb]
+    xs = [hb] + [x for k in range(n) for x in (k * L + hb + STRING_NODE_INSET, (k + 1) * L + hb - STRING_NODE_INSET)] + [n * L + hb]
     beam_string = xs[-1] - xs[0]
     free = s.string_length - beam_string
     beam.string_lengths = {"in_beam_m": beam_string, "free_m": free}

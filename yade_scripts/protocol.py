@@ -37,6 +37,7 @@ from ccpj.contact_layout import GUIDE_INSET, plane_strain_modulus
 from ccpj.stroke import cruise_speed, end_ramp
 from ccpj.half_space import InfluenceCache, approach_per_joint, merge_probe_contacts
 from ccpj.material_damping import newton_damping
+from ccpj.string_law import axial_law
 from string_elements import StringElements, needs_string_update
 from timestep import TimeStep
 
@@ -452,6 +453,7 @@ class BeamTest:
         v_max = self.si.pretension_speed
         chunk = max(1, int(2e-4 / O.dt))
         t0 = O.time
+        threaded_mm = self._thread_at_tension(target) * 1e3 if target > 0 else 0.0
         if target > 0:
             while True:
                 T = self.mon.tension_base()
@@ -468,7 +470,11 @@ class BeamTest:
         # the sag under self-weight is measured from the jammed beam (the pull seats and shortens it)
         self.tip_rest = self.mon.tip_height(self.gravity_axis)
         self.beam.set_gravity(GRAVITY if self.si.gravity else 0.0, self.gravity_axis)
-        self.checks["pretension"] = {"anchor_pull_mm": (self.anchor_x0 - anchor.state.pos[0]) * 1e3,
+        travel_mm = (self.anchor_x0 - anchor.state.pos[0]) * 1e3
+        # anchor_pull_mm: the end displacement of Fig. S22, the pull the threaded strain stands for plus the
+        # anchor's own travel (the beads' seating and the law's non-linearity)
+        self.checks["pretension"] = {"anchor_pull_mm": threaded_mm + travel_mm, "threaded_stretch_mm": threaded_mm,
+                                     "anchor_travel_mm": travel_mm,
                                      "tension_N": self.mon.tension_base(), "time_s": O.time - t0}
         # the pull has jammed the beam: its own contacts set the step of the settling (until model
         # version 6 the settling ran at the grounded bound's step, 0.68 of the contacts' at safety 0.5,
@@ -494,6 +500,29 @@ class BeamTest:
             rotation, axial = b.geom.seating_gap_free_motion(gap_mm * 1e-3)
             total += axial if self.gravity_axis == 0 else rotation * (tip_x - (j + 1) * L)
         return total
+
+    def _thread_at_tension(self, tension: float) -> float:
+        """Give every string element the strain of ``tension`` (the law's) where it was built, as if the
+        cord had been threaded through the held beads at that tension; returns the stretch it stands for
+        (m).  Pulling it there instead slides the string 9 mm (linear law) to 21 mm (Ogden) through the
+        base beads' bores, past their guide rings, and leaves its nodes wherever the pull stops: on a
+        guide, where a hand-over at a kink makes energy (ccpj/contact_layout.py GUIDE_INSET).  Threaded,
+        the nodes stay 0.5 mm from the rings; the pull that follows only makes up the beads' seating.
+        The element's force is kn (un - unp) (YADE's CohFrictPhys; negative in tension): the linear law's
+        offset unp moves by the stretch; a law of string_elements.py moves its stress-free reference."""
+        eps = float((self.string.law if self.string is not None else axial_law(self.cfg["string"]))
+                    .strain_at_tension(tension))
+        stretch = 0.0
+        for j, (a, b) in enumerate(self.beam.segment_pairs()):
+            rest = (O.bodies[a].state.pos - O.bodies[b].state.pos).norm()
+            stretch += eps * rest
+            if self.string is None:
+                O.interactions[a, b].phys.unp += eps * rest
+            else:
+                self.string.un0[j] += eps * rest
+        if self.string is not None:
+            self.string.update()
+        return stretch
 
     def settle(self, max_time: float = 0.3) -> None:
         """Damped rest under gravity and the held string; then the stability checks."""
@@ -676,7 +705,10 @@ class BeamTest:
         if abs(residual) > limit * scale:
             raise SimulationError(f"{s.phase} at {s.displacement_mm:.2f} mm: the energy books drift by {residual * 1e3:.3f} mJ, "
                                   f"{abs(residual) / scale * 100:.1f} % of the loading work (> {limit * 100:g} %, "
-                                  f"numerics.max_energy_drift): lower numerics.timestep_safety")
+                                  f"numerics.max_energy_drift): energy the books cannot place. If a lower "
+                                  f"numerics.timestep_safety moves where it starts, the step was too large; if not, a "
+                                  f"contact force is not a function of the positions (as the string's guide hand-overs "
+                                  f"were until model version 11: docs/history.md)")
 
     def energy_books(self) -> dict:
         s = self.samples

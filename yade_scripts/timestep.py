@@ -81,7 +81,7 @@ def grounded_bound(beam: Beam) -> dict:
     w_node = 0.0
     pairs = beam.segment_pairs()
     for j, nid in enumerate(beam.node_ids[:-1]):        # the tip node is in the tip clump
-        # the node's two segments and the guides of its plane, grounded, doubled for the coupling
+        # the node's two segments and its plane's guides (they sit 0.5 mm off it, on its segment: a bound), grounded, doubled for the coupling
         k = sum(O.interactions[a, b].phys.kn for a, b in pairs[j:j + 2]) + 2 * lay.guide_kn
         w_node = max(w_node, math.sqrt(2 * k / O.bodies[nid].state.mass))
     return {"omega_max": max(w_bead, w_node), "omega_bead": w_bead, "omega_node": w_node}
