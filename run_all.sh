@@ -1,86 +1,148 @@
 #!/usr/bin/env bash
-# The main job: bead meshes, the default study (bending at 40 and 90 deg, 50 N),
-# the tensile and compressive tests and the string laws (issue 11), Table S2 (issue 10), the sweeps,
-# the discrepancy study, metrics, figures and reports/index.html + reports/summary.csv.
-#   ./run_all.sh            default resolution
-#   ./run_all.sh --quick    fast resolution (minutes)
-#   ./run_all.sh --force    rerun cases whose outputs are complete
-#   ./run_all.sh --screenshot   also render reports/index.png with headless Chromium
-#                               (installs Debian's chromium if it is missing)
-#   ./run_all.sh --no-sweeps    skip the seed's parametric sweeps (sweep/tables/, on Dask)
-#   ./run_all.sh --no-discrepancy  skip the discrepancy workflow's study (hidden effects, Table S2;
-#                               about 2-2.5 h at fast resolution from a fresh cache: eight cases, the
-#                               two-effect one about 40 min of it; not part of --quick)
-# The sweeps run every row of sweep/tables/*.csv at default resolution (hours
-# on 2 cores); --quick runs the rows marked quick at fast resolution.
+# The main job: the core reproduction of the seed's numerical side, then the report.
+#   ./run_all.sh            the core at default resolution (about 20 min here): bead meshes, bending at
+#                           40 and 90 deg (50 N), the tensile and compressive tests, Table S2, the string
+#                           laws, the rigid-bead model and its cross-check with the 40 deg DEM beam
+#   ./run_all.sh --quick    the core at fast resolution, and the quick rows of the sweeps (about 16 min)
+#   ./run_all.sh --full     the core, then the seed's parametric sweeps at default resolution, Fig. S34's
+#                           DEM runs and the discrepancy workflow's study (hours: it says how many first)
+#   --force                 rerun cases whose outputs are complete (otherwise they are reused)
+#   --screenshot            also render reports/index.png with headless Chromium (installs it if missing)
+#   --no-sweeps, --no-discrepancy   leave those parts out of --full (or the sweeps out of --quick)
+# One line per step on the terminal (step k of n, elapsed, about how long is left); each step's own
+# output goes to reports/logs/<step>.log.  Exit status: 0 when every case ran, 1 when any failed (after
+# the report is written; its last line says how many and where to look), 2 on a bad option.
 set -uo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 cd "$here"
-"$here/install_deps.sh" || exit 1
 PY=/usr/bin/python3.11
-quick=""; force=""; screenshot=""; sweeps=1; disc=1
+quick=""; force=""; screenshot=""; full=""; sweeps=1; disc=1
 for a in "$@"; do
   case "$a" in
     --quick) quick="--quick" ;;
+    --full) full=1 ;;
     --force) force="--force" ;;
     --screenshot) screenshot=1 ;;
     --no-sweeps) sweeps="" ;;
     --no-discrepancy) disc="" ;;
-    *) echo "run_all.sh: unknown option '$a' (allowed: --quick, --force, --screenshot, --no-sweeps, --no-discrepancy)" >&2; exit 2 ;;
+    *) echo "run_all.sh: unknown option '$a' (allowed: --quick, --full, --force, --screenshot, --no-sweeps, --no-discrepancy)" >&2; exit 2 ;;
   esac
 done
-runs="runs"; [[ -n "$quick" ]] && runs="runs/quick"
+if [[ -n "$quick" && -n "$full" ]]; then
+  echo "run_all.sh: --quick and --full exclude each other (--quick: fast resolution; --full: default, with the long parts)" >&2; exit 2
+fi
+"$here/install_deps.sh" || exit 1
+[[ -n "$screenshot" ]] && { "$here/install_deps.sh" --with-chromium || exit 1; }
 
-echo "== bead meshes"
-for a in 40 90; do $PY bead_meshes/generate.py --cone-angle "$a" --out "bead_meshes/bead_a${a}.stl" || exit 1; done
+runs="runs"; res="default"
+[[ -n "$quick" ]] && { runs="runs/quick"; res="fast"; }
+logs="reports/logs"; mkdir -p "$logs"
 
-echo "== study ($runs)"
-$PY yade_scripts/study.py $quick $force --runs "$runs"
-study_rc=$?
+# The steps, each "name|expected seconds|command".  The expected times are this machine's (2 cores),
+# measured on a fresh clone (README); they only scale the estimate of the time left.
+steps=()
+add() { steps+=("$1|$2|$3"); }
+if [[ -n "$quick" ]]; then e=(5 90 200 120 200 30); else e=(5 240 330 230 420 30); fi
+add "bead meshes" "${e[0]}" "for a in 40 90; do $PY bead_meshes/generate.py --cone-angle \$a --out bead_meshes/bead_a\$a.stl || exit 1; done"
+add "bending at 40 and 90 deg, 50 N ($runs)" "${e[1]}" "$PY yade_scripts/study.py $quick $force --runs $runs"
+add "tensile and compressive tests ($runs/axial)" "${e[2]}" "$PY benchmarks/axial_physics.py --resolution $res --runs $runs/axial $force"
+add "Table S2: 40 deg, 50 N, bead friction 0.10/0.15/0.20 ($runs/table_s2)" "${e[3]}" "$PY benchmarks/table_s2.py --resolution $res --runs $runs/table_s2"
+add "string laws: Fig. S22 and the laws in the beam ($runs/string_laws)" "${e[4]}" "$PY benchmarks/string_laws.py --resolution $res --runs $runs/string_laws"
+add "rigid-bead model (Text S8) against the 40 deg DEM beam (reports/rigid_cross_check)" "${e[5]}" \
+    "$PY theory/cross_check.py --run $runs/bending_a40_50N --out reports/rigid_cross_check"
+if [[ -n "$quick" && -n "$sweeps" ]]; then
+  add "parametric sweeps, quick rows at fast resolution ($runs/sweeps, Dask local cluster)" 500 \
+      "$PY -m sweep.studies --quick $force --out $runs/sweeps"
+fi
+if [[ -n "$full" ]]; then
+  # what they cost here (README): every sweep row at default resolution on 2 cores, Fig. S34's four DEM
+  # runs, the discrepancy study's eight cases at fast resolution from a fresh cache
+  [[ -n "$sweeps" ]] && add "parametric sweeps, every row at default resolution ($runs/sweeps, Dask local cluster)" 14400 \
+      "$PY -m sweep.studies $force --out $runs/sweeps"
+  add "Fig. S34: the 40 deg beam at bead moduli 0.571-100 GPa, against the rigid-bead model (runs/fig_s34)" 2400 \
+      "$PY yade_scripts/study.py --study fig_s34 --quick $force --runs runs/fig_s34 && $PY theory/cross_check.py --runs runs/fig_s34 --out reports/fig_s34"
+  [[ -n "$disc" ]] && add "discrepancy workflow study ($runs/discrepancy)" 8400 "$PY -m discrepancy.study --out $runs/discrepancy"
+fi
+add "metrics and report (reports/index.html)" 40 "report"
 
-res="default"; [[ -n "$quick" ]] && res="fast"
-echo "== tensile and compressive tests ($runs/axial, $res resolution)"
-$PY benchmarks/axial_physics.py --resolution "$res" --runs "$runs/axial" $force || study_rc=1
-echo "== Table S2: 40 deg, 50 N, bead-bead friction 0.10/0.15/0.20 ($runs/table_s2, $res resolution)"
-$PY benchmarks/table_s2.py --resolution "$res" --runs "$runs/table_s2" || study_rc=1
-echo "== string laws: Fig. S22, the hysteretic string, the laws in the beam ($runs/string_laws)"
-$PY benchmarks/string_laws.py --resolution "$res" --runs "$runs/string_laws" || study_rc=1
-
-if [[ -n "$sweeps" ]]; then
-  echo "== parametric sweeps ($runs/sweeps, Dask local cluster)"
-  $PY -m sweep.studies $quick $force --out "$runs/sweeps" || exit 1
+n=${#steps[@]}
+total=0; for s in "${steps[@]}"; do IFS='|' read -r _ sec _ <<<"$s"; total=$((total + sec)); done
+if [[ -n "$full" ]]; then
+  echo "run_all.sh --full: $n steps, about $((total / 3600)) h $(((total % 3600) / 60)) min here from a fresh cache (the sweeps ~4 h, Fig. S34 ~40 min, the discrepancy study ~2.3 h); cached cases are reused"
+else
+  echo "run_all.sh${quick:+ --quick}: $n steps, about $(((total + 59) / 60)) min here from a fresh cache"
 fi
 
-if [[ -n "$disc" && -z "$quick" ]]; then
-  echo "== discrepancy workflow study ($runs/discrepancy)"
-  $PY -m discrepancy.study --out "$runs/discrepancy" || exit 1
-fi
+report() {
+  ok_runs=()
+  for d in "$runs"/*/; do
+    [[ -f "$d/curve.csv" ]] && ok_runs+=("$d")   # the sweeps' and benchmarks' cases have their metrics already
+  done
+  if [[ ${#ok_runs[@]} -gt 0 ]]; then $PY postprocess/metrics.py "${ok_runs[@]}" || return 1; fi
+  sections=()
+  if ls "$runs"/sweeps/*/results.csv >/dev/null 2>&1; then
+    $PY -m sweep.report --sweeps "$runs/sweeps" --out reports --section || return 1
+    sections+=(--section reports/sweeps_section.html)
+  fi
+  $PY postprocess/report.py --runs "$runs" --out reports "${sections[@]}" || return 1
+  # the headline table the README links to is the default run's; a quick run's stays in reports/
+  results="docs/results.md"; [[ -n "$quick" ]] && results="reports/results.md"
+  $PY benchmarks/results.py --runs "$runs" --reports reports --out "$results" || return 1
+  if [[ -n "$screenshot" ]]; then
+    # the page as a user sees it; no profile, no network, no GPU
+    chromium --headless --no-sandbox --disable-gpu --no-first-run --disable-background-networking \
+      --disable-component-update --disable-sync --hide-scrollbars --window-size=1280,2600 \
+      --user-data-dir="$(mktemp -d)" --screenshot="$here/reports/index.png" "file://$here/reports/index.html" \
+      || { echo "chromium could not render reports/index.html"; return 1; }
+  fi
+}
 
-echo "== metrics"
-ok_runs=()
-for d in "$runs"/*/; do
-  [[ -f "$d/curve.csv" ]] && ok_runs+=("$d")   # the sweeps' cases have their metrics already
+t0=$(date +%s); done_expected=0; failed_steps=()
+clock() { printf '%d:%02d' $(($1 / 60)) $(($1 % 60)); }
+k=0
+for s in "${steps[@]}"; do
+  k=$((k + 1))
+  IFS='|' read -r name sec cmd <<<"$s"
+  now=$(($(date +%s) - t0))
+  # time left: the expected seconds still to go, scaled by how this run has kept to the expectations so far
+  left=$((total - done_expected))
+  if [[ $done_expected -gt 0 && $now -gt 0 ]]; then left=$((left * now / done_expected)); fi
+  log="$logs/$(printf '%02d' "$k")_$(echo "$name" | tr -cs 'A-Za-z0-9' '_' | cut -c1-40 | sed 's/_$//').log"
+  echo "[$k/$n] $name | elapsed $(clock "$now") | about $(clock "$left") left | log $log"
+  if [[ "$cmd" == "report" ]]; then report >"$log" 2>&1; else bash -c "$cmd" >"$log" 2>&1; fi
+  rc=$?
+  [[ $rc -ne 0 ]] && { failed_steps+=("$name"); echo "      step failed (exit $rc): see $log"; }
+  done_expected=$((done_expected + sec))
 done
-metrics_rc=0
-if [[ ${#ok_runs[@]} -gt 0 ]]; then $PY postprocess/metrics.py "${ok_runs[@]}" || metrics_rc=$?; fi
 
-echo "== report"
-sections=()
-if [[ -d "$runs/sweeps" ]] && ls "$runs"/sweeps/*/results.csv >/dev/null 2>&1; then
-  $PY -m sweep.report --sweeps "$runs/sweeps" --out reports --section >/dev/null || exit 1
-  sections+=(--section reports/sweeps_section.html)
-fi
-$PY postprocess/report.py --runs "$runs" --out reports "${sections[@]}" || exit 1
-if [[ -n "$screenshot" ]]; then
-  echo "== screenshot (reports/index.png)"
-  "$here/install_deps.sh" --with-chromium || exit 1
-  # the page as a user sees it; no profile, no network, no GPU
-  chromium --headless --no-sandbox --disable-gpu --no-first-run --disable-background-networking \
-    --disable-component-update --disable-sync --hide-scrollbars --window-size=1280,2600 \
-    --user-data-dir="$(mktemp -d)" --screenshot="$here/reports/index.png" "file://$here/reports/index.html" \
-    >/dev/null 2>&1 || { echo "run_all.sh: chromium could not render reports/index.html" >&2; exit 1; }
-fi
-if [[ $study_rc -ne 0 || $metrics_rc -ne 0 ]]; then
-  echo "run_all.sh: some runs failed; see reports/index.html" >&2
+# The cases: every run.json in the folders this job writes ("failed": a run the model could not complete,
+# a blow-up, the drift guard, a string out of its bore).  The discrepancy study's own model runs are not
+# counted: its calibration probes values a beam may not hold, and says so in its result.
+case_dirs=("$runs/bending_a40_50N" "$runs/bending_a90_50N" "$runs/axial" "$runs/table_s2" "$runs/string_laws")
+[[ -n "$sweeps" && ( -n "$quick" || -n "$full" ) ]] && case_dirs+=("$runs/sweeps")
+[[ -n "$full" ]] && case_dirs+=("runs/fig_s34")
+summary=$($PY - "${case_dirs[@]}" <<'EOF'
+import json, sys
+from pathlib import Path
+recs = sorted(p for d in sys.argv[1:] if Path(d).is_dir() for p in Path(d).rglob("run.json"))
+failed = []
+for p in recs:
+    try:
+        st = json.loads(p.read_text()).get("status")
+    except (OSError, ValueError):
+        st = "unreadable"
+    if st != "ok":
+        failed.append(f"{p.parent} ({st})")
+print(len(recs), len(failed))
+for f in failed[:20]:
+    print(f)
+EOF
+)
+read -r n_cases n_failed <<<"$(head -1 <<<"$summary")"
+elapsed=$(($(date +%s) - t0))
+if [[ ${#failed_steps[@]} -gt 0 || "$n_failed" != "0" ]]; then
+  tail -n +2 <<<"$summary" | sed 's/^/  failed: /'
+  echo "run_all.sh: $n_failed of $n_cases cases failed and ${#failed_steps[@]} of $n steps failed in $(clock "$elapsed"); see reports/index.html (Failed runs) and reports/logs/"
   exit 1
 fi
+echo "run_all.sh: all $n_cases cases ran and all $n steps ok in $(clock "$elapsed"); report: reports/index.html"

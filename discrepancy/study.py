@@ -39,9 +39,11 @@ HIDDEN = {
     # the workflow runs anyway)
     "hidden_edge_radius": ["bead.edge_radius_mm=0.45"],
     "hidden_string_hysteresis": ["string.axial_law=hysteretic", "string.loss_factor=0.11"],
-    # 0.05 mm: the full beam sags 0.84-1.5 mm at rest, refused; 0.02, not 0.025: the workflow halves a refused grid
-    # value (0.05) towards the off value (0), and 0.025 would be a point it runs anyway
-    "hidden_misalignment": ["bead.seating_gap_mm=0.02"],
+    # 0.05 mm (issue 31): until model version 11 the at-rest check refused the full beam above about 0.03 mm (its
+    # 0.5 mm sag limit was a perfect beam's); it now allows what the seating gaps let the joints turn
+    # (BeamTest.misalignment_sag).  0.05 is the middle of the effect's 3-point grid (0, 0.05, 0.1 mm), so the
+    # workflow runs the hidden value itself: its calibration is the grid's as much as the surrogate's.
+    "hidden_misalignment": ["bead.seating_gap_mm=0.05"],
     "negative_control": [],
     # two effects at once, for forward selection on the model itself (off the grids: friction 0.05 / 0.2 / 0.35,
     # modulus 0.25 / 0.79 / 2.5 GPa); on the reduced beam of the tests (0.25 and 0.9 GPa, 17 December 2026) it

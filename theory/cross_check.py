@@ -50,10 +50,11 @@ from theory.rigid_beads import RigidBeadParams, solve_beam  # noqa: E402
 LINE_STYLES = ("-", "--", ":")
 
 
-def dem_runs(runs: Path) -> list[dict]:
-    """The completed DEM runs under ``runs`` (run.json status ok and a curve), stiffest last."""
+def dem_runs(runs: Path, only: str = "*") -> list[dict]:
+    """The completed DEM runs under ``runs`` (run.json status ok and a curve), stiffest last; ``only``:
+    the folder name (a glob) of the ones to take."""
     out = []
-    for rj in sorted(runs.glob("*/run.json")):
+    for rj in sorted(runs.glob(f"{only}/run.json")):
         rec = json.loads(rj.read_text())
         if rec.get("status") != "ok" or not (rj.parent / "curve.csv").is_file():
             continue
@@ -159,14 +160,22 @@ def figure(dem: list[dict], models: list[dict], tab: pd.DataFrame, path: Path) -
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--runs", type=Path, default=ROOT / "runs" / "fig_s34", help="folder of the fig_s34 DEM runs")
+    ap.add_argument("--run", type=Path, action="append", default=[],
+                    help="one DEM run folder instead of --runs (repeatable; the main job passes its 40 deg beam)")
     ap.add_argument("--out", type=Path, default=ROOT / "reports" / "fig_s34")
     ap.add_argument("--max-deflection-mm", type=float, default=None,
                     help="model travel (default: the DEM travel, 6 mm if there is no DEM run)")
     a = ap.parse_args(argv)
-    if not a.runs.is_dir():
+    if a.run:
+        dem = [r for d in a.run for r in dem_runs(d.parent, only=d.name)]
+        if not dem:
+            raise C.ConfigError(f"--run = {', '.join(map(str, a.run))}: no completed DEM run there "
+                                f"(run.json status ok with curve.csv)")
+    elif not a.runs.is_dir():
         raise C.ConfigError(f"--runs = {a.runs}: no such folder; run "
                             f"'/usr/bin/python3.11 yade_scripts/study.py --study fig_s34 --quick --runs {a.runs}' first")
-    dem = dem_runs(a.runs)
+    else:
+        dem = dem_runs(a.runs)
     if not dem:
         raise C.ConfigError(f"--runs = {a.runs}: no completed DEM run (run.json status ok with curve.csv)")
     travel = a.max_deflection_mm or max(float(r["d_mm"][-1]) for r in dem)

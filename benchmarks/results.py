@@ -1,0 +1,188 @@
+"""The headline results of the main job, as a page: docs/results.md (the README links to it).
+
+    /usr/bin/python3.11 benchmarks/results.py [--runs runs] [--reports reports] [--out docs/results.md]
+
+Reads what ./run_all.sh has just written, and nothing else: the bending cycles (RUNS/bending_a40_50N,
+RUNS/bending_a90_50N: metrics.json and run.json), Table S2 (RUNS/table_s2/table_s2.csv), the tensile
+and compressive tests (RUNS/axial/axial_tests.csv), the string laws (RUNS/string_laws/
+pretension_map.csv, beam_laws.csv) and the rigid-bead cross-check (REPORTS/rigid_cross_check/
+summary.json).  Beside each figure of this model: the seed's FE and experiment where the seed prints
+one.  A part whose outputs are missing is listed as missing, not left out.  The page carries the
+model version, resolution, date and commit it was made from, so that it cannot pass for another's.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+import pandas as pd  # noqa: E402
+
+from ccpj import config as C  # noqa: E402
+from ccpj.cli import run_main  # noqa: E402
+from ccpj.io import write_text  # noqa: E402
+
+# the seed's numbers (Table S2; Text S1), as postprocess/report.py and benchmarks/table_s2.py quote them
+SEED_E_APP_MPA = {"experiment": 229.9, 0.10: 216.6, 0.15: 242.6, 0.20: 263.0}
+SEED_LOSS = {"experiment": 0.54, 0.10: 0.34, 0.15: 0.47, 0.20: 0.59}
+SEED_FIG_S22_MM = {50.0: 48.0, 120.0: 66.0}
+
+
+def _num(x, fmt: str) -> str:
+    return "-" if x is None or (isinstance(x, float) and not math.isfinite(x)) else format(x, fmt)
+
+
+def _json(path: Path) -> dict | None:
+    return json.loads(path.read_text()) if path.is_file() else None
+
+
+def _csv(path: Path) -> pd.DataFrame | None:
+    return pd.read_csv(path) if path.is_file() else None
+
+
+def bending_rows(runs: Path) -> tuple[list[str], dict]:
+    rows, meta = [], {}
+    for a in (40, 90):
+        d = runs / f"bending_a{a}_50N"
+        rec, m = _json(d / "run.json"), _json(d / "metrics.json")
+        if not rec or rec.get("status") != "ok" or not m:
+            rows.append(f"| bending, {a} deg, 50 N | {rec.get('status') if rec else 'missing'}: "
+                        f"{(rec or {}).get('failure', 'no run')} | | | `{d}` |")
+            continue
+        meta = {"model_version": rec.get("model_version"), "resolution": rec["config"]["numerics"]["resolution"]}
+        eb = rec["energy_books"]
+        seed_e = f"FE {SEED_E_APP_MPA[0.15]}, exp. {SEED_E_APP_MPA['experiment']}" if a == 40 else "-"
+        seed_eta = f"FE {SEED_LOSS[0.15]}, exp. {SEED_LOSS['experiment']}" if a == 40 else "-"
+        rows.append(f"| bending, {a} deg, 50 N: E_app (MPa) | {_num(m['apparent_bending_modulus_MPa'], '.1f')} | {seed_e} | "
+                    f"Table S2 (friction 0.15) | `{d}/metrics.json` |")
+        rows.append(f"| bending, {a} deg, 50 N: loss factor | {_num(m['loss_factor'], '.3f')} | {seed_eta} | Table S2 | "
+                    f"`{d}/metrics.json` |")
+        rows.append(f"| bending, {a} deg, 50 N: loop W_D / friction (mJ) | {_num(1e3 * m['W_D_J'], '.1f')} / "
+                    f"{_num(1e3 * eb['friction_dissipation_J'], '.1f')} | friction {'~13' if a == 40 else '~1'} | Text S1, Fig. S28 | "
+                    f"`{d}/run.json` |")
+        rows.append(f"| bending, {a} deg, 50 N: F(20 mm) (N), residual travel (mm), books | "
+                    f"{_num(m['force_at_max_displacement_N'], '.2f')}, {_num(m['residual_displacement_mm'], '.3f')}, "
+                    f"{_num(100 * eb['residual_fraction_of_loading_work'], '+.2f')} % | - | | `{d}/metrics.json` |")
+    return rows, meta
+
+
+def table_s2_rows(runs: Path) -> list[str]:
+    df = _csv(runs / "table_s2" / "table_s2.csv")
+    if df is None:
+        return [f"| Table S2 | missing | | | `{runs / 'table_s2'}` |"]
+    rows = []
+    for r in df.itertuples():
+        mu = round(float(r.bead_bead_friction), 2)
+        if r.status != "ok":
+            rows.append(f"| Table S2, friction {mu:.2f} | {r.status}: {r.failure} | | | `{runs / 'table_s2/table_s2.csv'}` |")
+            continue
+        rows.append(f"| Table S2, friction {mu:.2f}: E_app (MPa), loss factor | {r.E_app_MPa:.1f}, {r.loss_factor:.3f} | "
+                    f"FE {SEED_E_APP_MPA.get(mu, '-')}, {SEED_LOSS.get(mu, '-')} | Table S2 | `{runs / 'table_s2/table_s2.csv'}` |")
+    return rows
+
+
+def axial_rows(runs: Path) -> list[str]:
+    df = _csv(runs / "axial" / "axial_tests.csv")
+    where = f"`{runs / 'axial/axial_tests.csv'}`"
+    if df is None:
+        return [f"| tensile and compressive tests | missing | | | {where} |"]
+    ok = df[df.status == "ok"]
+    rows = [f"| tensile and compressive tests: cases run | {len(ok)} of {len(df)} | - | Figs. S4, S5 | {where} |"]
+    ten = ok[(ok.test == "tensile") & (ok.pretension_N > 0)]
+    if len(ten):
+        err = ((ten.knee_force_N - ten.pretension_N).abs() / ten.pretension_N).max()
+        rows.append(f"| tensile: knee force against the pretension (largest error) | {100 * err:.1f} % | at the pretension | "
+                    f"Text S3 | {where} |")
+        after = (ten.final_stiffness_N_per_mm / ten.string_stiffness_N_per_mm)
+        rows.append(f"| tensile: stiffness after the knee / the string's EA/L | {after.min():.2f}-{after.max():.2f} | 1 | Text S3 | {where} |")
+    com = ok[ok.test == "compressive"]
+    for a in sorted(com.cone_angle_deg.unique()):
+        k = com[com.cone_angle_deg == a].initial_stiffness_N_per_mm
+        rows.append(f"| compressive, {a:g} deg: stiffness (N/mm) | {k.min():.0f}-{k.max():.0f} | - | Fig. S5 | {where} |")
+    return rows
+
+
+def string_rows(runs: Path) -> list[str]:
+    rows = []
+    pm = _csv(runs / "string_laws" / "pretension_map.csv")
+    where = f"`{runs / 'string_laws'}`"
+    if pm is None:
+        rows.append(f"| string laws: Fig. S22 | missing | | | {where} |")
+    else:
+        dem = pm[(pm.law == "ogden") & pm.source.str.startswith("DEM")]
+        for t, ref in SEED_FIG_S22_MM.items():
+            v = dem[dem.tension_N == t].end_displacement_mm
+            rows.append(f"| Ogden string, end displacement at {t:g} N (mm) | {_num(float(v.iloc[0]) if len(v) else None, '.1f')} | "
+                        f"{ref:g} | Fig. S22 | {where}/pretension_map.csv |")
+    bl = _csv(runs / "string_laws" / "beam_laws.csv")
+    if bl is None:
+        rows.append(f"| string laws in the beam | missing | | | {where} |")
+    else:
+        for r in bl.itertuples():
+            value = (f"{r.E_app_MPa:.1f}, {r.loss_factor:.3f}" if r.status == "ok" else f"{r.status}: {r.failure}")
+            rows.append(f"| {r.law} string, {r.cone_angle_deg} deg: E_app (MPa), loss factor | {value} | - | Text S5 | "
+                        f"{where}/beam_laws.csv |")
+    return rows
+
+
+def rigid_rows(reports: Path) -> list[str]:
+    s = _json(reports / "rigid_cross_check" / "summary.json")
+    where = f"`{reports / 'rigid_cross_check/summary.json'}`"
+    if s is None:
+        return [f"| rigid-bead model (Text S8) | missing | | | {where} |"]
+    rows = [f"| rigid-bead model: breaking force, {label} (N) | {f:.2f} | 3.03 (40 deg, 50 N, Table S5) | Text S8 | {where} |"
+            for label, f in s["rigid_breaking_force_N"].items()]
+    for d in s.get("dem") or []:
+        rows.append(f"| DEM 40 deg beam, {d['bead_modulus_GPa']:g} GPa: breaking force (N) | "
+                    f"{_num(d.get('breaking_force_N'), '.2f')} | below the rigid bound | Text S9 | {where} |")
+    return rows
+
+
+def commit() -> str:
+    try:
+        return subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                              check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def page(runs: Path, reports: Path) -> str:
+    bend, meta = bending_rows(runs)
+    rows = bend + table_s2_rows(runs) + axial_rows(runs) + string_rows(runs) + rigid_rows(reports)
+    head = [
+        "# Results of the main job",
+        "",
+        f"Written by `benchmarks/results.py` from the outputs of `./run_all.sh` on {time.strftime('%Y-%m-%d')}, "
+        f"commit {commit()}, model version {meta.get('model_version', C.MODEL_VERSION)}, "
+        f"{meta.get('resolution', '?')} resolution. Every number is read from the file named in its row; rerun the "
+        "main job and this page follows. What the gaps to the seed mean, and what was tried: "
+        "[fidelity.md](fidelity.md); the model: [model.md](model.md).",
+        "",
+        "| quantity | this model | seed | seed's source | read from |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    return "\n".join(head + rows) + "\n"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--runs", type=Path, default=ROOT / "runs")
+    ap.add_argument("--reports", type=Path, default=ROOT / "reports")
+    ap.add_argument("--out", type=Path, default=ROOT / "docs" / "results.md")
+    args = ap.parse_args(argv)
+    if not args.runs.is_dir():
+        raise C.ConfigError(f"--runs {args.runs}: no such folder (./run_all.sh writes it)")
+    write_text(args.out, page(args.runs, args.reports))
+    print(args.out)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(run_main(main))
