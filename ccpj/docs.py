@@ -1,4 +1,4 @@
-"""Regenerate the configuration table of README.md from the schema:
+"""Regenerate the configuration table of docs/configuration.md from the schema:
 
     /usr/bin/python3.11 -m ccpj.docs
 """
@@ -11,7 +11,7 @@ BEGIN, END = "<!-- config-table:begin -->", "<!-- config-table:end -->"
 
 
 def main() -> None:
-    readme = Path(__file__).resolve().parents[1] / "README.md"
+    readme = Path(__file__).resolve().parents[1] / "docs" / "configuration.md"
     text = readme.read_text()
     head, rest = text.split(BEGIN, 1)
     _, tail = rest.split(END, 1)

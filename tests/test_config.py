@@ -97,9 +97,20 @@ def test_cone_depth_limit_is_exact():
         BeadGeometry.from_mm(15, 15, 0.78, limit - 0.01)
 
 
-def test_readme_documents_every_parameter():
-    readme = (C.Path(__file__).resolve().parents[1] / "README.md").read_text()
-    assert C.readme_table() in readme, "README configuration table is stale: run python3 -m ccpj.docs"
+def test_the_configuration_page_documents_every_parameter():
+    page = (C.Path(__file__).resolve().parents[1] / "docs" / "configuration.md").read_text()
+    assert C.readme_table() in page, "docs/configuration.md is stale: run /usr/bin/python3.11 -m ccpj.docs"
+
+
+def test_the_readme_stays_a_front_page():
+    """Issue 31: the README is a user's page of a few hundred lines; the measurements live in docs/, and
+    every docs/ page it links to exists."""
+    root = C.Path(__file__).resolve().parents[1]
+    readme = (root / "README.md").read_text()
+    assert len(readme.splitlines()) <= 300
+    import re
+    for link in re.findall(r"\]\((docs/[^)#]+)", readme):
+        assert (root / link).is_file(), f"README links to {link}, which does not exist"
 
 
 def test_retired_keys_are_refused_with_what_replaced_them(tmp_path):
