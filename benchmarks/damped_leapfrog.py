@@ -7,7 +7,7 @@ periods, against the continuous-time decay exp(-pi eta 200).
 
 The beam's stiffest modes sit at omega_max; with numerics.timestep_safety s they
 run at omega_max dt = 2 s.  The figure says up to which omega dt the damping still
-removes a vibration as it should (why the safety is 0.5, README design note).
+removes a vibration as it should (why the safety is 0.5, docs/model.md).
 
 A second table is for a viscous dashpot (a contact law's c v on the relative velocity): the largest
 stable omega dt, found by stepping, against leap-frog's closed form 2 (sqrt(1 + zeta^2) - zeta).  A

@@ -167,7 +167,7 @@ SCHEMA: tuple[Param, ...] = (
           "change (contacts), or a bound from every probe loaded, grounded and doubled (grounded_bound)",
           choices=("contacts", "grounded_bound")),
     Param("numerics.timestep_safety", float, 0.7, "-",
-          "issue 10 (README design note): of the contacts rule's 2 / omega_max, 1.1 blows up and 0.95 holds "
+          "issue 10 (docs/model.md): of the contacts rule's 2 / omega_max, 1.1 blows up and 0.95 holds "
           "(tests/test_beam_yade.py). Undamped (bead.loss_factor 0), fast, against 0.5 (0.5 until 17 December, "
           "when the resin damping of the drift made 0.6 and 0.8 ring): 0.7 moved E_app by +0.08 / -0.06 % (40 / 90 "
           "deg), the loop by 0.0 / +0.6 %, the 40 deg residual travel by -0.2 % (0.8: -0.6 %; read at 1 % of the "
@@ -181,7 +181,7 @@ SCHEMA: tuple[Param, ...] = (
           "top speed of the string end while it is pulled to the pretension (not part of the measured cycle)",
           bounds=_POS),
     Param("numerics.liftoff_slow_zone_mm", float, 2.0, "mm",
-          "issue 10, item 3 (model version 10; README design note): without it the 40 deg default residual "
+          "issue 10, item 3 (model version 10; docs/model.md): without it the 40 deg default residual "
           "travel (50 N) moved +3.2 % when the indenter speed was halved (0.527 -> 0.544 mm); with the last "
           "2 mm at half speed it is 0.549 mm, and 0.547 with the speed halved (-0.35 %); E_app, the loop and "
           "F(20 mm) unchanged",
@@ -212,13 +212,13 @@ SCHEMA: tuple[Param, ...] = (
     Param("numerics.string_density_scale", float, 100.0, "-", "yade-facts.md (x100 left F(20 mm) unchanged, 4.75 vs 4.74 N)",
           "mass scaling of the string nodes to lift the time step", bounds=_POS),
     Param("numerics.max_overlap_to_half_space", float, 1.5, "-",
-          "issue 10 (replaces the 0.05 mm rule of issue 3): ccpj/half_space.py, README design note",
+          "issue 10 (replaces the 0.05 mm rule of issue 3): ccpj/half_space.py, docs/model.md",
           "a run stops when a surface probe overlaps its facet by more than this times the approach of two resin "
           "half-spaces under that joint's contact forces (beads sinking faster than elasticity allows; edge-ring "
           "probes are line contacts whose springs give the line-contact approach by construction: "
           "yade_scripts/protocol.py Monitor.overlap_acceptance)", bounds=(1.0, None, True, None)),
     Param("numerics.max_overlap_to_probe_radius", float, 0.5, "-",
-          "chosen (README design note): past its radius a probe's centre crosses the facet and the contact normal flips",
+          "chosen (docs/model.md): past its radius a probe's centre crosses the facet and the contact normal flips",
           "a run stops when a probe overlaps its facet by more than this fraction of its own radius "
           "(the geometric validity of the sphere-facet contact)", bounds=(0.0, 1.0, False, False)),
     Param("numerics.overlap_ratio_floor_mm", float, 0.01, "mm",
@@ -314,7 +314,7 @@ def _apply(cfg: dict, flat: dict, origin: str) -> None:
             raise ConfigError(f"{key} ({origin}) is no longer a key: {RETIRED[key]}; remove it")
         if key not in PARAMS:
             close = [k for k in PARAMS if k.split(".")[-1] == key.split(".")[-1]]
-            hint = f"; did you mean {close[0]}?" if close else "; see README 'Configuration'"
+            hint = f"; did you mean {close[0]}?" if close else "; see docs/configuration.md"
             raise ConfigError(f"unknown key {key!r} ({origin}){hint}")
         _set(cfg, key, _coerce(PARAMS[key], value, origin))
 
@@ -474,7 +474,7 @@ def config_hash(cfg: dict) -> str:
 
 
 def readme_table() -> str:
-    """Markdown table of every parameter (README 'Configuration' is generated from this)."""
+    """Markdown table of every parameter (docs/configuration.md is generated from this)."""
     rows = ["| key | unit | default | allowed | source | meaning |", "| --- | --- | --- | --- | --- | --- |"]
     for p in SCHEMA:
         if p.choices:

@@ -158,7 +158,7 @@ def residual_crossing(curve: Curve) -> tuple[float, float]:
     RESIDUAL_FORCE_FRACTION of the peak force, interpolated between the samples either side, and the
     travel between those two samples: how finely the curve resolves that figure (the 90 deg beam's
     residual is a few hundredths of a millimetre, the default sample 0.05 mm of travel; the end ramp
-    samples more densely, README design note).  (0, 0) if the force never falls that far; (first travel,
+    samples more densely, docs/model.md).  (0, 0) if the force never falls that far; (first travel,
     0) if it starts below."""
     du, fu = curve.branch(False)
     level = RESIDUAL_FORCE_FRACTION * max(float(np.max(curve.force)), 0.0)

@@ -91,7 +91,7 @@ def read_condition(folder: Path, known_quantities) -> Condition:
         raise C.ConfigError(f"{cpath}: not valid TOML: {exc}") from None
     for k in settings:
         if k not in C.PARAMS:
-            raise C.ConfigError(f"{cpath}: key {k!r} is not in the configuration schema (README 'Configuration')")
+            raise C.ConfigError(f"{cpath}: key {k!r} is not in the configuration schema (docs/configuration.md)")
     C.load(overrides={k: v for k, v in settings.items()}, overrides_origin=str(cpath))
     cond = Condition(folder.name, folder, settings)
     for path in sorted(folder.glob("*.csv")):

@@ -140,7 +140,7 @@ def read_table(path: str | Path, base_config: str | Path | None = None, extra_ov
             raise C.ConfigError(f"{path}: column {h!r} is no longer a configuration key: {C.RETIRED[k]}")
         if k not in C.PARAMS:
             raise C.ConfigError(f"{path}: column {h!r} is not a configuration key (nor case, description, "
-                                f"quick, out); see README 'Configuration'")
+                                f"quick, out); see docs/configuration.md")
         if k in keys.values():
             raise C.ConfigError(f"{path}: the key {k} has two columns")
         keys[h] = k

@@ -236,7 +236,7 @@ class Monitor:
                 "max_pen": float(probes[:, 1].max()) if len(probes) else 0.0}
 
     def overlap_acceptance(self, c: dict) -> dict:
-        """Each probe's overlap against the two limits of issue 10 (README design note):
+        """Each probe's overlap against the two limits of issue 10 (docs/model.md):
         the elastic approach of the resin under its forces, and its own radius.  A probe
         touching two facets (near a facet edge) counts once, with the sum of its forces and
         the deeper overlap.

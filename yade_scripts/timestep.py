@@ -19,7 +19,7 @@ springs of the contacts present).  Two rules (numerics.timestep_rule):
     Until the first contacts exist (assembly, the string pull) the bound is used.
 
 dt = numerics.timestep_safety * 2 / omega_max (0.5, omega_max dt = 1: why in
-the README design note), guarded by numerics.max_energy_drift.
+the docs/model.md), guarded by numerics.max_energy_drift.
 """
 from __future__ import annotations
 
