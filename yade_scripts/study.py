@@ -10,8 +10,8 @@ and 0.20 (Table S2).  A
 case is skipped when DIR/<case>/run.json says "ok", its config_hash matches
 the configuration it would run now, its model_version is ccpj.config's
 MODEL_VERSION, and curve.csv is there; --force reruns.
-Every case runs in its own process (one YADE scene each); a case that fails
-does not stop the others, and the exit code is 1 if any failed.
+Every case runs in its own process (one YADE scene each), --workers at a time (2); a case that
+fails does not stop the others, and the exit code is 1 if any failed.
 """
 from __future__ import annotations
 
@@ -20,6 +20,7 @@ import json
 import subprocess
 import sys
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -66,28 +67,38 @@ def main(argv=None) -> int:
     ap.add_argument("--force", action="store_true", help="rerun cases that are complete")
     ap.add_argument("--runs", type=Path, default=ROOT / "runs")
     ap.add_argument("--only", action="append", help="run only this case (repeatable)")
+    ap.add_argument("--workers", type=int, default=2, help="cases run at once (default 2, one a core here)")
     args = ap.parse_args(argv)
     extra = ["numerics.resolution=fast"] if args.quick else []
     cases = {k: v for k, v in STUDIES[args.study].items() if not args.only or k in args.only}
-    failed, walls = [], []
+    failed = []
     t0 = time.time()
+    todo = []
     for n, (name, over) in enumerate(cases.items(), 1):
         cfg = C.load(overrides=over + extra)
-        out = args.runs / name
-        if not args.force and is_done(out, cfg):
+        if not args.force and is_done(args.runs / name, cfg):
             print(f"[{n}/{len(cases)}] {name}: complete for this configuration, skipped (--force reruns)", flush=True)
-            continue
-        eta = f", about {(len(cases) - n + 1) * sum(walls) / len(walls):.0f} s left" if walls else ""
-        print(f"[{n}/{len(cases)}] {name}: running (elapsed {time.time() - t0:.0f} s{eta})", flush=True)
+        else:
+            todo.append((n, name, over))
+
+    def run(item):
+        n, name, over = item
+        out = args.runs / name
+        print(f"[{n}/{len(cases)}] {name}: running (elapsed {time.time() - t0:.0f} s)", flush=True)
         t = time.time()
         cmd = [PY, str(ROOT / "yade_scripts" / "run_test.py"), "--out", str(out)]
         for o in over + extra:
             cmd += ["--set", o]
         rc = subprocess.call(cmd)
-        walls.append(time.time() - t)
         if rc != 0:
             failed.append(name)
             print(f"[{n}/{len(cases)}] {name}: FAILED (exit {rc}), see {out / 'run.json'}", flush=True)
+        else:
+            print(f"[{n}/{len(cases)}] {name}: ok in {time.time() - t:.0f} s", flush=True)
+
+    # one case a core: each is its own YADE process on one thread
+    with ThreadPoolExecutor(max_workers=args.workers) as pool:
+        list(pool.map(run, todo))
     print(f"study: {len(cases) - len(failed)} of {len(cases)} cases ok in {time.time() - t0:.0f} s"
           + (f"; failed: {', '.join(failed)}" if failed else ""), flush=True)
     return 1 if failed else 0
