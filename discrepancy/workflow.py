@@ -123,6 +123,88 @@ def _surrogate(effect, evaluated: list, measured: dict) -> tuple[float, float]:
     return float(f"{dense_v[j]:.4g}"), float(total[j])
 
 
+LR_DRAWS = 400         # noise draws of the model as it stands, for the null distribution of the gap test
+LR_SEED = 20261221
+
+
+def _prediction_table(effect, evaluated: list, measured: dict):
+    """A candidate's predictions along its key, as arrays: rows are the (condition, feature) pairs its
+    runs all have, columns the surrogate's DENSE points and the runs themselves.  Returns (keys,
+    predictions, sigmas, weights) or None when fewer than two runs gave features.  The sigma of each
+    entry is features.compare's (the measured sigma and the model's reproducibility in quadrature):
+    what chi^2 would divide by, whatever the measured value."""
+    from scipy.interpolate import PchipInterpolator
+    ok = sorted(((v, f) for v, f in evaluated if all(x is not None for x in f.values())), key=lambda t: t[0])
+    if len(ok) < 2:
+        return None
+    us = np.array([_u(effect, v) for v, _ in ok])
+    lo, hi = effect.bounds
+    dense_v = np.geomspace(lo, hi, DENSE) if effect.log_scale else np.linspace(lo, hi, DENSE)
+    dense_u = np.array([_u(effect, v) for v in dense_v])
+    keys, rows, sig, w = [], [], [], []
+    for cname in ok[0][1]:
+        for name, (_, sigma_m) in measured[cname].items():
+            ys = [f[cname].get(name) for _, f in ok]
+            if any(y is None for y in ys):
+                continue
+            dense = PchipInterpolator(us, ys)(dense_u) if len(set(us)) == len(us) else np.full(DENSE, np.nan)
+            pred = np.concatenate([dense, ys])
+            keys.append((cname, name))
+            rows.append(pred)
+            sig.append(np.hypot(sigma_m, MODEL_RELATIVE * np.abs(pred)))
+            w.append(FEATURES[name].weight)
+    return keys, np.array(rows), np.array(sig), np.array(w)
+
+
+def leading_effect_test(effects, evaluated: dict, base: dict, measured: dict, chi2_none: float,
+                        chi2_best: float, draws: int = LR_DRAWS, seed: int = LR_SEED) -> dict:
+    """Is the drop in chi^2 that the best candidate of the library buys more than noise would buy?
+
+    The statistic is the likelihood ratio of the leading effect against none, for Gaussian gaps
+    Lambda = chi^2(no effect) - min over the candidates of chi^2(candidate at its best value): the
+    omnibus chi^2 spreads a signal that sits in a few features over all of them, this one looks along
+    the directions the library's effects move the features.  Its null distribution is not chi^2(1)
+    (the best of several candidates is taken, an off value may sit at a bound, the surrogate is
+    nonlinear), so it is drawn: ``draws`` measured sets made of the model as it stands (``base``:
+    {condition: features}) plus Gaussian noise of each feature's stated sigma (features.compare's),
+    each refitted by every candidate's surrogate and runs (no new model runs: the calibration's own
+    runs, ``evaluated``, are all it needs).  p = (1 + #{Lambda_draw >= Lambda}) / (1 + draws).
+    Independent noise per feature is the null's assumption; benchmarks/gap_test.py measures the
+    false-alarm rate it gives on curves with a repeat's common scale factor."""
+    rng = np.random.default_rng(seed)
+    lam = max(chi2_none - chi2_best, 0.0)
+    cond_names = list(base)
+    # the noise-free model features and their sigmas, one vector over every (condition, feature)
+    keys = [(c, name) for c in cond_names for name in measured[c] if base[c] is not None and name in base[c]]
+    f0 = np.array([base[c][name] for c, name in keys])
+    sig0 = np.array([math.hypot(measured[c][name][1], MODEL_RELATIVE * abs(base[c][name])) for c, name in keys])
+    w0 = np.array([FEATURES[name].weight for _, name in keys])
+    index = {k: i for i, k in enumerate(keys)}
+    tables = [t for t in (_prediction_table(e, evaluated[e.name], measured) for e in effects) if t is not None]
+    noise = rng.standard_normal((draws, len(keys))) * sig0
+    values = f0 + noise                                            # (draws, features)
+    chi_none = (w0 * (noise / sig0) ** 2).sum(axis=1)
+    chi_best = np.full(draws, np.inf)
+    for tkeys, pred, sig, w in tables:
+        idx = [index.get(k) for k in tkeys]
+        keep = [j for j, i in enumerate(idx) if i is not None]
+        cols = np.array([idx[j] for j in keep])
+        P, S, W = pred[keep], sig[keep], w[keep]
+        # the features a candidate's runs lack count as in "no effect" (they add the same to both sides)
+        rest = np.setdiff1d(np.arange(len(keys)), cols)
+        base_rest = (w0[rest] * (noise[:, rest] / sig0[rest]) ** 2).sum(axis=1)
+        z = (P[None, :, :] - values[:, cols, None]) / S[None, :, :]           # (draws, features, points)
+        total = np.nansum(W[None, :, None] * z ** 2, axis=1)                  # (draws, points)
+        total = np.where(np.isnan(P).any(axis=0)[None, :], np.inf, total)
+        chi_best = np.minimum(chi_best, total.min(axis=1) + base_rest)
+    lam_null = np.maximum(chi_none - np.minimum(chi_best, chi_none), 0.0)
+    p = float((1 + np.sum(lam_null >= lam)) / (1 + draws))
+    return {"statistic": "likelihood ratio of the leading effect against none: chi2(no effect) - chi2(best)",
+            "lambda": lam, "p_value": p, "draws": draws,
+            "null_quantiles": {q: float(np.quantile(lam_null, q)) for q in (0.5, 0.9, 0.99)},
+            "null_chi2_no_effect_mean": float(chi_none.mean()), "features": float(w0.sum())}
+
+
 def _propose(effect, evaluated: list, measured: dict) -> float | None:
     """The next value to run: the surrogate's minimum, or, when that was run already, the midpoint
     between the best run and its better neighbour (a bisection towards the minimum)."""
@@ -185,8 +267,9 @@ def _calibrate(conditions, effects, model, measured: dict, fixed: list[str], gri
     """Calibrate every candidate on top of the ``fixed`` overrides (none, or a first effect at its value).
 
     Returns the features of the model with ``fixed`` alone per condition (None where a run failed),
-    a ranking row per candidate (its chi^2; the caller adds the BIC) and {name: (effect, value, gaps)}
-    of the candidates that ran."""
+    a ranking row per candidate (its chi^2; the caller adds the BIC), {name: (effect, value, gaps)}
+    of the candidates that ran, and every candidate's runs {name: [(value, {condition: features})]}
+    (what its surrogate is made of: the gap test of ``leading_effect_test`` refits it to noise draws)."""
     # the model with `fixed` alone and every candidate's grid in one batch: both cores stay busy.
     # A grid point at the effect's off value is that model, which runs anyway (string_hysteresis at 0:
     # a configuration of another hash, the same model bit for bit)
@@ -243,7 +326,7 @@ def _calibrate(conditions, effects, model, measured: dict, fixed: list[str], gri
                         "chi2": s, "gap_norm": gap_norm(gaps),
                         "runs": runs_used, "values_run": sorted(v for v, _ in evaluated[e.name]),
                         "p_value": significant(gaps)[1]})
-    return base, ranking, candidates
+    return base, ranking, candidates, evaluated
 
 
 def _ranked(reference: list, rows: list, k: int, n: float) -> list:
@@ -284,8 +367,8 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
     progress(f"discrepancy: {len(conditions)} condition(s), {len(effects)} candidate(s), "
              f"{runs_needed(len(conditions), len(effects), grid_points, max_effects)} model runs planned "
              f"(and up to {2 * FEASIBLE_HALVINGS} more a candidate and condition where grid values fail)")
-    base, ranking1, candidates = _calibrate(conditions, effects, model, measured, [], grid_points,
-                                            "baseline+calibration")
+    base, ranking1, candidates, evaluated = _calibrate(conditions, effects, model, measured, [], grid_points,
+                                                       "baseline+calibration")
     for c, f in zip(conditions, base):
         if f is None:
             raise SimulationError(f"the model without any effect failed for condition {c.name}; see {model.cache}")
@@ -294,11 +377,21 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
     s0, n = chi2(gaps_before)
     ranking = _ranked([{"name": "no effect", "parameters": {}, "chi2": s0, "gap_norm": gap_norm(gaps_before),
                         "runs": len(conditions), "p_value": p_before}], ranking1, 1, n)
+    best_chi2 = min((r["chi2"] for r in ranking1 if math.isfinite(r["chi2"])), default=s0)
+    lr = leading_effect_test(effects, evaluated, {c.name: f for c, f in zip(conditions, base)}, measured, s0,
+                             best_chi2)
     result = {"measured": measured, "gap_before": gaps_before, "gap_norm_before": gap_norm(gaps_before),
-              "p_value_before": p_before, "ranking": ranking, "n_features": n}
+              "p_value_before": p_before, "gap_test": {"omnibus_chi2_p": p_before, "leading_effect": lr,
+                                                       "alpha_each": ALPHA},
+              "ranking": ranking, "n_features": n}
     named, parameters, gaps_after, reason = [], {}, gaps_before, ""
+    # two tests, each at ALPHA (a family-wise false-alarm rate of at most 2 ALPHA): the omnibus chi^2 sees
+    # a gap of any shape, the leading effect's likelihood ratio one along the library's effects
+    sig_before = sig_before or lr["p_value"] < ALPHA
     if not sig_before:
-        verdict, reason = "no significant discrepancy", f"chi2 {s0:.3g} over {n:.3g} features: p = {p_before:.3g} >= {ALPHA}"
+        verdict, reason = "no significant discrepancy", (
+            f"chi2 {s0:.3g} over {n:.3g} features: p = {p_before:.3g} >= {ALPHA}; the leading effect's chi2 drop "
+            f"{lr['lambda']:.3g} has p = {lr['p_value']:.3g} >= {ALPHA} against {lr['draws']} noise draws")
         # what the data lean towards, said but not claimed: a user with few repeats may want more of them
         leader = ranking[0]
         if leader["name"] != "no effect":
@@ -362,7 +455,7 @@ def _second_effect(conditions, others, model, measured, first, value, first_row,
     ranked with k = 2 against the first alone (k = 1), and named by the same rule: it must beat the
     first alone by MARGIN_NONE and the runner-up by MARGIN_RUNNER, and leave no significant gap;
     when the first did not beat its own runner-up, the second must be that runner-up (``must_be``)."""
-    _, rows, cand2 = _calibrate(conditions, others, model, measured, first.overrides(value), grid_points,
+    _, rows, cand2, _ = _calibrate(conditions, others, model, measured, first.overrides(value), grid_points,
                                 "second effect+calibration")
     alone = f"{first.name} alone"
     ranking2 = _ranked([{**first_row, "name": alone, "k": 1}], rows, 2, n)
@@ -383,7 +476,7 @@ def _second_effect(conditions, others, model, measured, first, value, first_row,
                            f"by the margin: the pair is not settled")}
     # the first was calibrated without the second and took up some of its part: calibrated again with the
     # second in place (one pass of coordinate descent; margins can only grow, the pair's chi^2 only fall)
-    _, _, refit = _calibrate(conditions, [first], model, measured, e2.overrides(v2), grid_points, "refit first")
+    _, _, refit, _ = _calibrate(conditions, [first], model, measured, e2.overrides(v2), grid_points, "refit first")
     v1 = value
     if first.name in refit and chi2(refit[first.name][2])[0] < chi2(gaps2)[0]:
         _, v1, gaps2 = refit[first.name]

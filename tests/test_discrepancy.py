@@ -368,3 +368,43 @@ def test_no_significant_discrepancy_still_says_what_the_data_lean_towards():
     # with no lean at all, nothing is said of a leader
     none = W.run(formula_conditions([]), EF.select(FORMULA_EFFECTS), FormulaModel(), progress=lambda m: None)
     assert none["verdict"] == "no significant discrepancy" and "leader" not in none["reason"], none["reason"]
+
+
+# ------------------------------------------------------------------ the gap test with power (issue 34, item 0)
+
+def test_the_leading_effects_likelihood_ratio_sees_what_the_omnibus_chi2_spreads():
+    """A friction of 0.19 against the model's 0.15: the omnibus chi^2 over every feature misses it
+    (p > 1 %), the likelihood ratio of the leading effect against none, with its null drawn from noise
+    of the model itself, does not (p at its floor, 1 / 401), and the effect is named."""
+    from discrepancy import workflow as W
+    res = W.run(formula_conditions(["friction.bead_bead=0.19"]), EF.select(FORMULA_EFFECTS), FormulaModel(),
+                progress=lambda m: None)
+    test = res["gap_test"]
+    assert test["omnibus_chi2_p"] > W.ALPHA, test
+    assert test["leading_effect"]["p_value"] < W.ALPHA, test
+    assert res["verdict"] == "explained" and res["named_effect"] == "bead_friction", res["reason"]
+    assert res["parameters"]["friction.bead_bead"]["value"] == pytest.approx(0.19, abs=0.02)
+
+
+def test_the_gap_tests_false_alarm_rate_on_noise_of_the_model_itself():
+    """Noise-only data (the model as it stands plus Gaussian noise of the stated sigmas: the summary's 2 %
+    and the model's reproducibility in quadrature, as features.compare divides by; 40 draws): the
+    workflow flags a discrepancy in at most 2 ALPHA of them on average (two tests, each at ALPHA); 40
+    draws cannot show 2 %, so the bound asserted is 3 of 40 (7.5 %; binomial p of 4 or more at 2 %: 4.6 %).
+    The null's own check: its median drop of chi^2 sits near what one parameter buys, below 2."""
+    from discrepancy import workflow as W
+    from discrepancy.features import MODEL_RELATIVE
+    rng = np.random.default_rng(5)
+    truth = FormulaModel([])
+    flagged, medians = 0, []
+    for _ in range(40):
+        conds = formula_conditions([])
+        for c in conds:
+            f = truth.features(c, [])
+            total = math.hypot(0.02, MODEL_RELATIVE)
+            c.summary = {k: (v + total * abs(v) * rng.standard_normal(), 0.02 * abs(v)) for k, v in f.items()}
+        res = W.run(conds, EF.select(FORMULA_EFFECTS), FormulaModel(), progress=lambda m: None)
+        flagged += res["verdict"] != "no significant discrepancy"
+        medians.append(res["gap_test"]["leading_effect"]["null_quantiles"][0.5])
+    assert flagged <= 3, flagged
+    assert 0.3 < float(np.median(medians)) < 2.0, medians
