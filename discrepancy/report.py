@@ -66,6 +66,17 @@ def _ranking_table(ranking: list) -> str:
     return rk.to_html(index=False, float_format=lambda v: f"{v:.4g}")
 
 
+def _gap_test_line(result: dict) -> str:
+    """The two gap tests of the first stage (workflow.leading_effect_test beside the omnibus chi^2)."""
+    t = result.get("gap_test")
+    if not t:
+        return ""
+    lr = t["leading_effect"]
+    return (f"<p>gap tests, each at p &lt; {t['alpha_each']:g}: omnibus chi<sup>2</sup> p = {t['omnibus_chi2_p']:.3g}; "
+            f"the leading effect's chi<sup>2</sup> drop {lr['lambda']:.3g} has p = {lr['p_value']:.3g} against "
+            f"{lr['draws']} noise draws of the model (their 99th percentile {lr['null_quantiles']['p99']:.3g})</p>")
+
+
 def write_report(result: dict, conditions, model, out: Path) -> Path:
     from discrepancy.effects import named_overrides
     named = " + ".join(result["named_effects"])
@@ -76,6 +87,7 @@ def write_report(result: dict, conditions, model, out: Path) -> Path:
              f"<h1>Discrepancy: {html.escape(result['verdict'])}"
              + (f": {html.escape(named)}" if named else "") + "</h1>",
              f"<p>{html.escape(result['reason'])}</p>",
+             _gap_test_line(result),
              f"<p>gap norm (RMS z) before {result['gap_norm_before']:.3g}, after {result['gap_norm_after']:.3g} "
              f"(shrink {result['shrink']:.1%}); measured data {html.escape(result['measured_folder'])}</p>"]
     for key, p in result["parameters"].items():

@@ -107,6 +107,8 @@ def main(argv=None) -> int:
                      "named_effect": " + ".join(res["named_effects"]),
                      "calibrated": "; ".join(f"{k} = {p['value']:.4g}" for k, p in res["parameters"].items()),
                      "best_candidate": res.get("best_candidate", ""),
+                     "omnibus_p": res.get("gap_test", {}).get("omnibus_chi2_p"),
+                     "leading_effect_p": res.get("gap_test", {}).get("leading_effect", {}).get("p_value"),
                      "gap_norm_before": res["gap_norm_before"], "gap_norm_after": res["gap_norm_after"],
                      "shrink": res["shrink"], "reason": res["reason"], "wall_s": time.time() - t0,
                      # rows of earlier invocations stay (merged_rows): say which model made each

@@ -201,7 +201,7 @@ def leading_effect_test(effects, evaluated: dict, base: dict, measured: dict, ch
     p = float((1 + np.sum(lam_null >= lam)) / (1 + draws))
     return {"statistic": "likelihood ratio of the leading effect against none: chi2(no effect) - chi2(best)",
             "lambda": lam, "p_value": p, "draws": draws,
-            "null_quantiles": {q: float(np.quantile(lam_null, q)) for q in (0.5, 0.9, 0.99)},
+            "null_quantiles": {f"p{round(100 * q)}": float(np.quantile(lam_null, q)) for q in (0.5, 0.9, 0.99)},
             "null_chi2_no_effect_mean": float(chi_none.mean()), "features": float(w0.sum())}
 
 

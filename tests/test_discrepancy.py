@@ -405,6 +405,6 @@ def test_the_gap_tests_false_alarm_rate_on_noise_of_the_model_itself():
             c.summary = {k: (v + total * abs(v) * rng.standard_normal(), 0.02 * abs(v)) for k, v in f.items()}
         res = W.run(conds, EF.select(FORMULA_EFFECTS), FormulaModel(), progress=lambda m: None)
         flagged += res["verdict"] != "no significant discrepancy"
-        medians.append(res["gap_test"]["leading_effect"]["null_quantiles"][0.5])
+        medians.append(res["gap_test"]["leading_effect"]["null_quantiles"]["p50"])
     assert flagged <= 3, flagged
     assert 0.3 < float(np.median(medians)) < 2.0, medians
