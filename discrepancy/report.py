@@ -91,9 +91,12 @@ def write_report(result: dict, conditions, model, out: Path) -> Path:
              f"<p>gap norm (RMS z) before {result['gap_norm_before']:.3g}, after {result['gap_norm_after']:.3g} "
              f"(shrink {result['shrink']:.1%}); measured data {html.escape(result['measured_folder'])}</p>"]
     for key, p in result["parameters"].items():
+        iv = (f"; the data cannot reject {p['interval'][0]:.4g} to {p['interval'][1]:.4g} at {p['level']:.0%}"
+              + "".join(f", run at {e['value']:.4g}: chi2 {e['chi2']:.3g} ({'agrees' if e['within'] else 'does not agree'})"
+                        for e in p.get("check_runs", {}).values())) if "interval" in p else ""
         parts.append(f"<p>calibrated ({html.escape(p['effect'])}): <b>{html.escape(key)} = "
                      f"{html.escape(_with_unit(p['value'], p['unit']))}</b> (bounds {p['bounds'][0]:g} to "
-                     f"{p['bounds'][1]:g})</p>")
+                     f"{p['bounds'][1]:g}{html.escape(iv)})</p>")
     parts.append("<h2>Ranking (BIC = chi2 + k ln n)</h2>" + _ranking_table(result["ranking"]))
     if "second_stage" in result:
         st = result["second_stage"]

@@ -156,6 +156,60 @@ def _prediction_table(effect, evaluated: list, measured: dict):
     return keys, np.array(rows), np.array(sig), np.array(w)
 
 
+def chi2_profile(effect, evaluated: list, measured: dict) -> tuple[np.ndarray, np.ndarray] | None:
+    """The surrogate's chi^2 along the candidate's key: (values, chi^2) at the DENSE points."""
+    table = _prediction_table(effect, evaluated, measured)
+    if table is None:
+        return None
+    keys, pred, sig, w = table
+    m = np.array([measured[c][name][0] for c, name in keys])
+    total = (w[:, None] * ((pred[:, :DENSE] - m[:, None]) / sig[:, :DENSE]) ** 2).sum(axis=0)
+    lo, hi = effect.bounds
+    dense_v = np.geomspace(lo, hi, DENSE) if effect.log_scale else np.linspace(lo, hi, DENSE)
+    return dense_v, total
+
+
+def interval(effect, evaluated: list, measured: dict, value: float, level: float = 1 - ALPHA) -> dict | None:
+    """The values of the key that the data cannot reject at the workflow's level: where the surrogate's
+    chi^2 is within chi^2_1(level) of its least (the profile likelihood's interval for one parameter; 6.63
+    at 99 %), the connected stretch that holds ``value``.  An end at the key's bound is the bound (the data
+    do not close it there)."""
+    prof = chi2_profile(effect, evaluated, measured)
+    if prof is None:
+        return None
+    v, total = prof
+    delta = float(stats.chi2.ppf(level, 1))
+    inside = total <= total.min() + delta
+    j = int(np.argmin(np.abs(np.log(v / value) if effect.log_scale else v - value)))
+    if not inside[j]:
+        j = int(np.argmin(total))
+    a = b = j
+    while a > 0 and inside[a - 1]:
+        a -= 1
+    while b < len(v) - 1 and inside[b + 1]:
+        b += 1
+    return {"interval": [float(f"{v[a]:.4g}"), float(f"{v[b]:.4g}")], "level": level, "delta_chi2": delta,
+            "chi2_min_surrogate": float(total.min()),
+            "open_at": [side for side, k in (("low", a == 0), ("high", b == len(v) - 1)) if k]}
+
+
+def check_interval(effect, iv: dict, conditions, model, measured, fixed: list[str], label: str) -> dict:
+    """Runs at the interval's inner ends (an end at a bound needs none): their chi^2 against the
+    surrogate's least + delta.  ``within`` is True when the run agrees that the end is (about) where the
+    data start to reject the value: its chi^2 at most 1.5 delta above the least."""
+    ends = [(side, x) for side, x in zip(("low", "high"), iv["interval"]) if side not in iv["open_at"]]
+    if not ends:
+        return {}
+    feats = model.evaluate([(c, fixed + effect.overrides(x)) for _, x in ends for c in conditions], label)
+    out, it = {}, iter(feats)
+    for side, x in ends:
+        fc = {c.name: next(it) for c in conditions}
+        s = _chi2_of(fc, measured)
+        out[side] = {"value": x, "chi2": s, "chi2_bound": iv["chi2_min_surrogate"] + iv["delta_chi2"],
+                     "within": bool(math.isfinite(s) and s - iv["chi2_min_surrogate"] <= 1.5 * iv["delta_chi2"])}
+    return out
+
+
 def leading_effect_test(effects, evaluated: dict, base: dict, measured: dict, chi2_none: float,
                         chi2_best: float, draws: int = LR_DRAWS, seed: int = LR_SEED) -> dict:
     """Is the drop in chi^2 that the best candidate of the library buys more than noise would buy?
@@ -416,6 +470,10 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
                     verdict, reason = "unexplained", lead
                 else:
                     verdict, named, parameters, gaps_after = "explained", [first.name], _parameter(first, value), gaps1
+                    iv = interval(first, evaluated[first.name], measured, value)
+                    if iv is not None:
+                        iv["check_runs"] = check_interval(first, iv, conditions, model, measured, [], "interval")
+                        parameters[first.key].update(iv)
                     reason = (f"{first.name} beats no effect by {d_none:.3g} and the runner-up by {d_runner:.3g} "
                               f"(BIC); its remaining gap has p = {p_after:.3g}")
             else:
@@ -438,6 +496,8 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
                         e2, v2, gaps2 = second["named"]
                         verdict, named, gaps_after = "explained", [first.name, e2.name], gaps2
                         parameters = {**_parameter(first, second["first_value"]), **_parameter(e2, v2)}
+                        for key, iv in second["intervals"].items():
+                            parameters[key].update(iv)
                         reason = (f"{first.name} beats no effect by {d_none:.3g} and the runner-up by {d_runner:.3g} "
                                   f"(BIC) but leaves a significant gap (p = {p_after:.3g}); " + second["reason"])
     result.update({"verdict": verdict, "reason": reason, "named_effect": named[0] if named else None,
@@ -455,7 +515,7 @@ def _second_effect(conditions, others, model, measured, first, value, first_row,
     ranked with k = 2 against the first alone (k = 1), and named by the same rule: it must beat the
     first alone by MARGIN_NONE and the runner-up by MARGIN_RUNNER, and leave no significant gap;
     when the first did not beat its own runner-up, the second must be that runner-up (``must_be``)."""
-    _, rows, cand2, _ = _calibrate(conditions, others, model, measured, first.overrides(value), grid_points,
+    _, rows, cand2, evaluated2 = _calibrate(conditions, others, model, measured, first.overrides(value), grid_points,
                                 "second effect+calibration")
     alone = f"{first.name} alone"
     ranking2 = _ranked([{**first_row, "name": alone, "k": 1}], rows, 2, n)
@@ -476,7 +536,8 @@ def _second_effect(conditions, others, model, measured, first, value, first_row,
                            f"by the margin: the pair is not settled")}
     # the first was calibrated without the second and took up some of its part: calibrated again with the
     # second in place (one pass of coordinate descent; margins can only grow, the pair's chi^2 only fall)
-    _, _, refit, _ = _calibrate(conditions, [first], model, measured, e2.overrides(v2), grid_points, "refit first")
+    _, _, refit, evaluated_refit = _calibrate(conditions, [first], model, measured, e2.overrides(v2), grid_points,
+                                              "refit first")
     v1 = value
     if first.name in refit and chi2(refit[first.name][2])[0] < chi2(gaps2)[0]:
         _, v1, gaps2 = refit[first.name]
@@ -485,7 +546,16 @@ def _second_effect(conditions, others, model, measured, first, value, first_row,
     if sig2:
         return {"stage": stage, "named": None,
                 "reason": f"with {e2.name} added the gap is still significant (p = {p2:.3g} < {ALPHA})"}
-    return {"stage": stage, "named": (e2, v2, gaps2), "first_value": v1,
+    # each value's interval with the other held at its own (the second's from its calibration on top of the
+    # first, the first's from its refit with the second in place)
+    intervals = {}
+    for e, v, ev, fixed in ((e2, v2, evaluated2[e2.name], first.overrides(v1)),
+                            (first, v1, evaluated_refit[first.name], e2.overrides(v2))):
+        iv = interval(e, ev, measured, v)
+        if iv is not None:
+            iv["check_runs"] = check_interval(e, iv, conditions, model, measured, fixed, "interval")
+            intervals[e.key] = iv
+    return {"stage": stage, "named": (e2, v2, gaps2), "first_value": v1, "intervals": intervals,
             "reason": (f"{e2.name} added on top beats {alone} by {d_alone:.3g} and the runner-up by {d_runner2:.3g} "
                        f"(BIC, 2 parameters); {first.name} calibrated again with it in place, {value:.4g} -> {v1:.4g}; "
                        f"the remaining gap has p = {p2:.3g}")}

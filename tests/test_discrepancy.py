@@ -408,3 +408,21 @@ def test_the_gap_tests_false_alarm_rate_on_noise_of_the_model_itself():
         medians.append(res["gap_test"]["leading_effect"]["null_quantiles"]["p50"])
     assert flagged <= 3, flagged
     assert 0.3 < float(np.median(medians)) < 2.0, medians
+
+
+def test_a_calibrated_value_carries_the_interval_its_data_cannot_reject():
+    """Issue 34, item 1: friction 0.25 hidden: the named value's interval (chi^2 within chi^2_1(99 %) of its
+    least, on the surrogate) holds the truth, is closed on both sides inside the bounds, and the runs at its
+    ends agree with the surrogate; for a pair, both values get one."""
+    from discrepancy import workflow as W
+    res = W.run(formula_conditions(["friction.bead_bead=0.25"]), EF.select(FORMULA_EFFECTS), FormulaModel(),
+                progress=lambda m: None)
+    p = res["parameters"]["friction.bead_bead"]
+    lo, hi = p["interval"]
+    assert lo < 0.25 < hi and 0.05 < lo and hi < 0.35 and p["open_at"] == [], p
+    assert set(p["check_runs"]) == {"low", "high"} and all(e["within"] for e in p["check_runs"].values()), p
+    pair = W.run(formula_conditions(["friction.bead_bead=0.25", "bead.youngs_modulus_GPa=1.2"]),
+                 EF.select(FORMULA_EFFECTS), FormulaModel(), progress=lambda m: None)
+    assert all("interval" in q for q in pair["parameters"].values()), pair["parameters"]
+    lo, hi = pair["parameters"]["bead.youngs_modulus_GPa"]["interval"]
+    assert lo < 1.2 < hi
