@@ -97,6 +97,16 @@ def write_report(result: dict, conditions, model, out: Path) -> Path:
         parts.append(f"<p>calibrated ({html.escape(p['effect'])}): <b>{html.escape(key)} = "
                      f"{html.escape(_with_unit(p['value'], p['unit']))}</b> (bounds {p['bounds'][0]:g} to "
                      f"{p['bounds'][1]:g}{html.escape(iv)})</p>")
+    listed = result.get("not_excluded") or []
+    if listed:
+        rows = "".join(f"<li><b>{html.escape(x['name'])}</b>: {html.escape(x['key'])} from {x['range'][0]:.4g} to "
+                       f"{x['range'][1]:.4g} {html.escape(x['unit'])} (off value {x['off_value']:.4g}; run at "
+                       f"{x['check']['value']:.4g}: chi2 {x['check']['chi2']:.3g}, "
+                       f"{'within' if x['check']['within'] else 'outside'} the bound {x['check']['chi2_bound']:.3g})</li>"
+                       for x in listed if "check" in x)
+        parts.append("<h2>Not excluded by these data</h2><p>Effects that, added on top of the model above at a value "
+                     "away from their off value, keep the fit within the noise (the values its chi2 cannot reject "
+                     f"at {listed[0]['level']:.0%}):</p><ul>{rows}</ul>")
     parts.append("<h2>Ranking (BIC = chi2 + k ln n)</h2>" + _ranking_table(result["ranking"]))
     if "second_stage" in result:
         st = result["second_stage"]

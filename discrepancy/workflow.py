@@ -210,6 +210,68 @@ def check_interval(effect, iv: dict, conditions, model, measured, fixed: list[st
     return out
 
 
+NOT_EXCLUDED_REACH = 0.1   # of an effect's span (its scale): how far from its off value an unrejected value must lie
+
+
+def not_excluded(effects, evaluated: dict, base: dict, reference: dict, measured: dict, offs: dict,
+                 level: float = 1 - ALPHA) -> list[dict]:
+    """The effects the data cannot rule out on top of the named model (``reference``: {condition:
+    {feature: model value}}, the model as it stands when nothing is named).
+
+    Each candidate's first-stage runs say how it moves every feature from the model as it stands
+    (``base``); added to the reference, that change (superposition: no new runs) gives the chi^2 of the
+    reference with the candidate at each value along its key.  The values within chi^2_1(level) of the
+    least of those are the ones the data cannot reject; a candidate is listed when they reach at least
+    NOT_EXCLUDED_REACH of its span away from its off value.  Superposition is a first-order reading: each
+    listed range gets a run at its far end (see ``check_not_excluded``)."""
+    delta = float(stats.chi2.ppf(level, 1))
+    out = []
+    for e in effects:
+        table = _prediction_table(e, evaluated[e.name], measured)
+        if table is None:
+            continue
+        keys, pred, sig, w = table
+        keep = [j for j, (c, f) in enumerate(keys) if f in reference.get(c, {}) and base.get(c) and f in base[c]]
+        if not keep:
+            continue
+        ref = np.array([reference[keys[j][0]][keys[j][1]] for j in keep])
+        f0 = np.array([base[keys[j][0]][keys[j][1]] for j in keep])
+        m = np.array([measured[keys[j][0]][keys[j][1]][0] for j in keep])
+        sm = np.array([measured[keys[j][0]][keys[j][1]][1] for j in keep])
+        moved = ref[:, None] + (pred[keep, :DENSE] - f0[:, None])
+        sigma = np.hypot(sm[:, None], MODEL_RELATIVE * np.abs(moved))
+        total = (w[keep][:, None] * ((moved - m[:, None]) / sigma) ** 2).sum(axis=0)
+        lo, hi = e.bounds
+        v = np.geomspace(lo, hi, DENSE) if e.log_scale else np.linspace(lo, hi, DENSE)
+        ok = total <= total.min() + delta
+        span = _u(e, hi) - _u(e, lo)
+        reach = np.abs(np.array([_u(e, x) for x in v]) - _u(e, offs[e.name])) / span
+        if not (ok & (reach >= NOT_EXCLUDED_REACH)).any():
+            continue
+        far = int(np.argmax(np.where(ok, reach, -1.0)))
+        out.append({"name": e.name, "key": e.key, "unit": e.unit, "off_value": offs[e.name],
+                    "range": [float(f"{v[ok].min():.4g}"), float(f"{v[ok].max():.4g}")],
+                    "best_value": float(f"{v[int(np.argmin(total))]:.4g}"), "farthest": float(f"{v[far]:.4g}"),
+                    "chi2_least": float(total.min()), "delta_chi2": delta, "level": level,
+                    "how": "first-stage runs added to the named model (superposition)"})
+    return out
+
+
+def check_not_excluded(listed: list, effects, conditions, model, measured, fixed: list[str]) -> int:
+    """A run of the named model with each listed effect at the far end of its range: its chi^2 against the
+    superposition's bound (``check``).  Returns the runs it cost."""
+    by_name = {e.name: e for e in effects}
+    if not listed:
+        return 0
+    feats = iter(model.evaluate([(c, fixed + by_name[x["name"]].overrides(x["farthest"])) for x in listed
+                                 for c in conditions], "not excluded"))
+    for x in listed:
+        s = _chi2_of({c.name: next(feats) for c in conditions}, measured)
+        x["check"] = {"value": x["farthest"], "chi2": s, "chi2_bound": x["chi2_least"] + x["delta_chi2"],
+                      "within": bool(math.isfinite(s) and s <= x["chi2_least"] + x["delta_chi2"])}
+    return len(listed) * len(conditions)
+
+
 def leading_effect_test(effects, evaluated: dict, base: dict, measured: dict, chi2_none: float,
                         chi2_best: float, draws: int = LR_DRAWS, seed: int = LR_SEED) -> dict:
     """Is the drop in chi^2 that the best candidate of the library buys more than noise would buy?
@@ -500,6 +562,17 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
                             parameters[key].update(iv)
                         reason = (f"{first.name} beats no effect by {d_none:.3g} and the runner-up by {d_runner:.3g} "
                                   f"(BIC) but leaves a significant gap (p = {p_after:.3g}); " + second["reason"])
+    # what the data cannot rule out on top of what was named (or of the model as it stands)
+    reference = {cn: {f: g["model"] for f, g in per.items()} for cn, per in gaps_after.items()}
+    offs = {e.name: e.off_value(model.config(conditions[0])) for e in effects}
+    by_key = {e.key: e for e in effects}
+    fixed = [o for key, p in parameters.items() if key in by_key for o in by_key[key].overrides(p["value"])]
+    listed = not_excluded([e for e in effects if e.name not in named], evaluated,
+                          {c.name: f for c, f in zip(conditions, base)}, reference, measured, offs)
+    extra_runs = check_not_excluded(listed, effects, conditions, model, measured, fixed)
+    extra_runs += sum(len(p.get("check_runs", {})) * len(conditions) for p in parameters.values())
+    result["not_excluded"] = listed
+    result["runs_beyond_the_first_stage_for_intervals_and_not_excluded"] = extra_runs
     result.update({"verdict": verdict, "reason": reason, "named_effect": named[0] if named else None,
                    "named_effects": named, "parameters": parameters,
                    "gap_after": gaps_after, "gap_norm_after": gap_norm(gaps_after)})

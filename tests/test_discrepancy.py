@@ -426,3 +426,19 @@ def test_a_calibrated_value_carries_the_interval_its_data_cannot_reject():
     assert all("interval" in q for q in pair["parameters"].values()), pair["parameters"]
     lo, hi = pair["parameters"]["bead.youngs_modulus_GPa"]["interval"]
     assert lo < 1.2 < hi
+
+
+def test_what_the_data_cannot_rule_out_is_listed():
+    """Issue 34, item 2: friction 0.165 (inside the noise of these data): nothing is named, and bead_friction
+    is listed as not excluded, with a range that holds 0.165 and a run at its far end that agrees; a large
+    hidden friction (0.25), named, leaves bead_friction out of the list and keeps the runs it costs counted."""
+    from discrepancy import workflow as W
+    res = W.run(formula_conditions(["friction.bead_bead=0.165"]), EF.select(FORMULA_EFFECTS), FormulaModel(),
+                progress=lambda m: None)
+    row = next(x for x in res["not_excluded"] if x["name"] == "bead_friction")
+    assert row["range"][0] <= 0.165 <= row["range"][1] and row["check"]["within"], row
+    named = W.run(formula_conditions(["friction.bead_bead=0.25"]), EF.select(FORMULA_EFFECTS), FormulaModel(),
+                  progress=lambda m: None)
+    assert "bead_friction" not in [x["name"] for x in named["not_excluded"]]
+    assert named["runs_beyond_the_first_stage_for_intervals_and_not_excluded"] == \
+        2 * len(named["not_excluded"]) + 2 * len(named["parameters"]["friction.bead_bead"]["check_runs"])
