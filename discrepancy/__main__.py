@@ -43,6 +43,9 @@ def main(argv=None) -> int:
     ap.add_argument("--grid-points", type=int, default=W.GRID_POINTS, help="calibration runs per candidate and condition")
     ap.add_argument("--max-effects", type=int, default=2, choices=(1, 2),
                     help="2 (default): a second effect by forward selection when the first leaves a significant gap")
+    ap.add_argument("--next-test-conditions", type=int, default=None, metavar="N",
+                    help="how many untested conditions the next-test search runs (discrepancy/next_test.py; "
+                         "default 4, 0: no search); each costs 1 + (effects not excluded) runs")
     ap.add_argument("--cache", type=Path, help="folder of cached model runs (default OUT/runs)")
     ap.add_argument("--workers", type=int, help="local cluster: runs at once (default: the machine's cores)")
     ap.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://host:8786")
@@ -77,7 +80,10 @@ def main(argv=None) -> int:
         # every condition's configuration must load before anything runs
         for c in conditions:
             model.config(c)
-        result = W.run(conditions, effects, model, grid, print_flush, max_effects=args.max_effects)
+        if args.next_test_conditions is not None and args.next_test_conditions < 0:
+            raise C.ConfigError(f"--next-test-conditions = {args.next_test_conditions}: must be >= 0")
+        result = W.run(conditions, effects, model, grid, print_flush, max_effects=args.max_effects,
+                       next_test_conditions=args.next_test_conditions)
     base_cfg = C.load(args.config, extra)
     named = " + ".join(result["named_effects"])
     model_cfg = C.load(args.config, extra + EF.named_overrides(result["parameters"]))
@@ -95,6 +101,9 @@ def main(argv=None) -> int:
                + C.to_toml(model_cfg))
     write_json(args.out / "discrepancy.json", result)
     write_report(result, conditions, model, args.out)
+    extra_runs = result["runs_beyond_the_first_stage"]
+    print_flush(f"discrepancy: intervals, not_excluded and next_test cost {extra_runs['intervals, not_excluded and next_test']} "
+                f"runs beyond the first stage's {extra_runs['first_stage']}")
     print_flush(f"discrepancy: {result['verdict']}" + (f": {named}" if named else "") + f" ({result['reason']}); "
                 f"gap {result['gap_norm_before']:.3g} -> {result['gap_norm_after']:.3g}; {args.out / 'discrepancy.json'}")
     return 0

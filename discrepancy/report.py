@@ -66,6 +66,35 @@ def _ranking_table(ranking: list) -> str:
     return rk.to_html(index=False, float_format=lambda v: f"{v:.4g}")
 
 
+def _next_test_section(result: dict, out: Path) -> str:
+    """The next test (discrepancy/next_test.py): the searched conditions with their separations, the chosen
+    one's conditions.toml, and its predicted curves, the named model's and each alternative's."""
+    nxt = result.get("next_test")
+    if not nxt or not nxt.get("condition"):
+        return ""
+    rows = pd.DataFrame([{"condition": r["condition"], **{f"separation from {k}": v for k, v in (r.get("separation") or {}).items()},
+                          "smallest": r["min_separation"]} for r in nxt["searched"]])
+    parts = [f"<h2>The next test: {html.escape(nxt['condition'])}</h2>",
+             f"<p>It separates the named model from what these data cannot rule out best ({html.escape(nxt['rule'])}); "
+             f"{nxt['runs']} runs searched {len(nxt['searched'])} conditions.</p>",
+             rows.to_html(index=False, float_format=lambda v: f"{v:.4g}", na_rep="-"),
+             f"<p>conditions.toml of the folder to measure:</p><pre>{html.escape(nxt['conditions_toml'])}</pre>"]
+    folders = {k: v for k, v in nxt.get("predicted_runs", {}).items() if v and (Path(v) / "curve.csv").is_file()}
+    if folders:
+        fig, ax = plt.subplots(figsize=(6.4, 4.2))
+        for label, folder in folders.items():
+            c = pd.read_csv(Path(folder) / "curve.csv")
+            ax.plot(c["displacement_mm"], c["force_N"], lw=1.2, label="named model" if label == "named" else f"+ {label}")
+        ax.set_xlabel("travel (mm)")
+        ax.set_ylabel("force (N)")
+        ax.set_title(f"predicted: {nxt['condition']}")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+        save_figure(fig, out / "next_test.png")
+        parts.append("<img src='next_test.png'>")
+    return "\n".join(parts)
+
+
 def _gap_test_line(result: dict) -> str:
     """The two gap tests of the first stage (workflow.leading_effect_test beside the omnibus chi^2)."""
     t = result.get("gap_test")
@@ -107,6 +136,7 @@ def write_report(result: dict, conditions, model, out: Path) -> Path:
         parts.append("<h2>Not excluded by these data</h2><p>Effects that, added on top of the model above at a value "
                      "away from their off value, keep the fit within the noise (the values its chi2 cannot reject "
                      f"at {listed[0]['level']:.0%}):</p><ul>{rows}</ul>")
+    parts.append(_next_test_section(result, out))
     parts.append("<h2>Ranking (BIC = chi2 + k ln n)</h2>" + _ranking_table(result["ranking"]))
     if "second_stage" in result:
         st = result["second_stage"]

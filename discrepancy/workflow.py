@@ -476,9 +476,13 @@ def _parameter(effect, value) -> dict:
     return {effect.key: {"value": value, "unit": effect.unit, "effect": effect.name, "bounds": list(effect.bounds)}}
 
 
-def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=print, max_effects: int = 2) -> dict:
+def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=print, max_effects: int = 2,
+        next_test_conditions: int | None = None) -> dict:
     """The workflow on measured conditions with the candidate effects; ``max_effects`` 2 lets a second
-    effect be added by forward selection when the first, named by the rule, leaves a significant gap."""
+    effect be added by forward selection when the first, named by the rule, leaves a significant gap;
+    ``next_test_conditions``: how many conditions the next-test search runs (discrepancy/next_test.py;
+    None: its default, 0: no search)."""
+    from discrepancy import next_test as NT
     measured = {c.name: measured_features(c.curves, c.summary, model.config(c)) for c in conditions}
     progress(f"discrepancy: {len(conditions)} condition(s), {len(effects)} candidate(s), "
              f"{runs_needed(len(conditions), len(effects), grid_points, max_effects)} model runs planned "
@@ -572,7 +576,12 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
     extra_runs = check_not_excluded(listed, effects, conditions, model, measured, fixed)
     extra_runs += sum(len(p.get("check_runs", {})) * len(conditions) for p in parameters.values())
     result["not_excluded"] = listed
-    result["runs_beyond_the_first_stage_for_intervals_and_not_excluded"] = extra_runs
+    n_next = NT.DEFAULT_SEARCHED if next_test_conditions is None else next_test_conditions
+    nxt = NT.search(conditions, model, measured, fixed, listed, effects, n_next, progress) if n_next > 0 else None
+    result["next_test"] = nxt
+    extra_runs += nxt["runs"] if nxt else 0
+    result["runs_beyond_the_first_stage"] = {"intervals, not_excluded and next_test": extra_runs,
+                                             "first_stage": sum(r.get("runs", 0) for r in ranking1) + len(conditions)}
     result.update({"verdict": verdict, "reason": reason, "named_effect": named[0] if named else None,
                    "named_effects": named, "parameters": parameters,
                    "gap_after": gaps_after, "gap_norm_after": gap_norm(gaps_after)})

@@ -440,5 +440,59 @@ def test_what_the_data_cannot_rule_out_is_listed():
     named = W.run(formula_conditions(["friction.bead_bead=0.25"]), EF.select(FORMULA_EFFECTS), FormulaModel(),
                   progress=lambda m: None)
     assert "bead_friction" not in [x["name"] for x in named["not_excluded"]]
-    assert named["runs_beyond_the_first_stage_for_intervals_and_not_excluded"] == \
-        2 * len(named["not_excluded"]) + 2 * len(named["parameters"]["friction.bead_bead"]["check_runs"])
+    nxt = named["next_test"]["runs"] if named["next_test"] else 0
+    assert named["runs_beyond_the_first_stage"]["intervals, not_excluded and next_test"] == \
+        2 * len(named["not_excluded"]) + 2 * len(named["parameters"]["friction.bead_bead"]["check_runs"]) + nxt
+
+
+class TensionFormulaModel(FormulaModel):
+    """The formulas, read from each condition's own keys (cone angle, pretension), with the edge radius's
+    part scaled by 0.1 (50 N / T)^2: at 50 N it sits below the noise, at 20 N it shows (a low tension shows
+    the joints' edges, as a soft start does in Text S2)."""
+
+    def features(self, cond, overrides):
+        cfg = self.config(cond, overrides)
+        scale = 0.1 * (50.0 / C.get(cfg, "test.pretension_N")) ** 2
+        rp = C.get(cfg, "bead.edge_radius_mm")
+        shifted = [o for o in overrides if not o.startswith("bead.edge_radius_mm=")]
+        shifted.append(f"bead.edge_radius_mm={0.05 + (rp - 0.05) * scale:.6g}")
+        from discrepancy.measured import Condition
+        as_angle = Condition("a40" if C.get(cfg, "bead.cone_angle_deg") == 40 else "a90", cond.folder, cond.settings)
+        return super().features(as_angle, shifted)
+
+
+def tension_conditions(hidden, extra=()):
+    """Measured conditions made by the tension formulas with ``hidden`` (summary std 2 %); ``extra``: more
+    (name, settings) conditions, as a lab would add them."""
+    from discrepancy.measured import Condition
+    truth = TensionFormulaModel(hidden)
+    conds = []
+    for name, settings in [("a40", {"bead.cone_angle_deg": 40}), ("a90", {"bead.cone_angle_deg": 90})] + list(extra):
+        c = Condition(name, Path("."), dict(settings))
+        f = truth.features(c, [])
+        c.summary = {k: (v, 0.02 * abs(v)) for k, v in f.items()}
+        conds.append(c)
+    return conds
+
+
+def test_the_loop_closes_the_next_test_shows_what_the_first_data_could_not():
+    """Issue 34, items 3 and 4, on the tension formulas: friction 0.25 and an edge radius of 0.6 mm hidden
+    together; at 50 N the edge radius sits below the noise.  The workflow names bead_friction, lists
+    edge_radius as not excluded with a range holding 0.6, and its next test is a 20 N bending condition;
+    that condition's data (the same hidden truth) added, it names both, each within 15 % of its span."""
+    from discrepancy import workflow as W
+    hidden = ["friction.bead_bead=0.25", "bead.edge_radius_mm=0.6"]
+    first = W.run(tension_conditions(hidden), EF.select(FORMULA_EFFECTS), TensionFormulaModel(), progress=lambda m: None)
+    assert first["named_effects"] == ["bead_friction"], (first["reason"], first["ranking"])
+    row = next((x for x in first["not_excluded"] if x["name"] == "edge_radius"), None)
+    assert row is not None and row["range"][0] <= 0.6 <= row["range"][1], first["not_excluded"]
+    nxt = first["next_test"]
+    assert nxt["settings"]["test.pretension_N"] == 20 and nxt["settings"]["test.type"] == "bending", nxt
+    assert "pretension_N = 20" in nxt["conditions_toml"] and nxt["expected_separation_chi2"]["edge_radius"] > 10
+    assert first["runs_beyond_the_first_stage"]["intervals, not_excluded and next_test"] <= \
+        0.5 * first["runs_beyond_the_first_stage"]["first_stage"], first["runs_beyond_the_first_stage"]
+    again = W.run(tension_conditions(hidden, [(nxt["condition"], nxt["settings"])]), EF.select(FORMULA_EFFECTS),
+                  TensionFormulaModel(), progress=lambda m: None)
+    assert sorted(again["named_effects"]) == ["bead_friction", "edge_radius"], (again["reason"], again["ranking"])
+    assert again["parameters"]["friction.bead_bead"]["value"] == pytest.approx(0.25, abs=0.15 * 0.3)
+    assert again["parameters"]["bead.edge_radius_mm"]["value"] == pytest.approx(0.6, abs=0.15 * 1.18)

@@ -1,0 +1,136 @@
+"""The next test: which condition the lab should measure to tell the named model from the effects the
+data could not rule out (workflow.not_excluded).
+
+For each candidate condition (a test the toolkit can simulate that the measured set does not hold) the
+model runs once as named and once with each alternative added at the far end of its unexcluded range.
+Their expected separation is the chi^2 between the two predictions,
+
+    S = sum_features w ((f_alternative - f_named) / sigma)^2,
+
+with sigma the noise the measured repeats show, feature by feature: the median over the measured
+conditions of sigma / |value| (features.measured_features), times the named prediction, the feature's
+floor and the model's reproducibility in quadrature, as features.compare divides by.  S is what a
+measurement of that condition would add to the chi^2 of the wrong model, on average (plus the number of
+features, which both carry alike).  The condition chosen is the one whose smallest S over the
+alternatives is largest: it separates the named model from every alternative.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from discrepancy.features import DEFAULT_RELATIVE, FEATURES, MODEL_RELATIVE
+from discrepancy.measured import Condition
+
+# the conditions searched, in this order (the first N that the measured set does not hold): the seed's rigs
+# at the tensions and angles its figures use (Figs. S3-S5, S38, Text S2)
+CANDIDATES = [
+    ("bending_a40_20N", {"test.type": "bending", "bead.cone_angle_deg": 40, "test.pretension_N": 20}),
+    ("bending_a90_20N", {"test.type": "bending", "bead.cone_angle_deg": 90, "test.pretension_N": 20}),
+    ("bending_a40_120N", {"test.type": "bending", "bead.cone_angle_deg": 40, "test.pretension_N": 120}),
+    ("tensile_a40_50N", {"test.type": "tensile", "bead.cone_angle_deg": 40, "test.pretension_N": 50}),
+    ("compressive_a40_50N", {"test.type": "compressive", "bead.cone_angle_deg": 40, "test.pretension_N": 50}),
+    ("bending_a90_120N", {"test.type": "bending", "bead.cone_angle_deg": 90, "test.pretension_N": 120}),
+    ("tensile_a90_50N", {"test.type": "tensile", "bead.cone_angle_deg": 90, "test.pretension_N": 50}),
+    ("compressive_a90_50N", {"test.type": "compressive", "bead.cone_angle_deg": 90, "test.pretension_N": 50}),
+]
+DEFAULT_SEARCHED = 4
+DEFAULTS = {"test.type": "bending", "bead.cone_angle_deg": 40, "test.pretension_N": 50}
+
+
+def _same(a: dict, b: dict) -> bool:
+    return all(str(a.get(k, d)) == str(b.get(k, d)) for k, d in DEFAULTS.items())
+
+
+def candidates(measured_conditions, n: int = DEFAULT_SEARCHED) -> list[Condition]:
+    """The first ``n`` candidate conditions the measured set does not already hold."""
+    out = [Condition(name, Path("."), dict(settings)) for name, settings in CANDIDATES
+           if not any(_same(c.settings, settings) for c in measured_conditions)]
+    return out[:n]
+
+
+def relative_noise(measured: dict) -> dict:
+    """feature -> the median over the measured conditions of sigma / |value|."""
+    per = {}
+    for feats in measured.values():
+        for name, (value, sigma) in feats.items():
+            if value:
+                per.setdefault(name, []).append(sigma / abs(value))
+    return {name: float(np.median(v)) for name, v in per.items()}
+
+
+def separation(named: dict, alternative: dict, noise: dict) -> float:
+    """The expected chi^2 between two predictions of one condition (module note)."""
+    s = 0.0
+    for name, f in named.items():
+        if name not in alternative or name not in FEATURES:
+            continue
+        feat = FEATURES[name]
+        sigma = math.hypot(max(noise.get(name, DEFAULT_RELATIVE) * abs(f), feat.floor), MODEL_RELATIVE * abs(f))
+        s += feat.weight * ((alternative[name] - f) / sigma) ** 2
+    return s
+
+
+def conditions_toml(settings: dict) -> str:
+    """A conditions.toml for the lab's folder: the condition's keys by section."""
+    sections: dict[str, list[str]] = {}
+    for key, value in settings.items():
+        sec, name = key.split(".", 1)
+        text = f'"{value}"' if isinstance(value, str) else str(value).lower() if isinstance(value, bool) else str(value)
+        sections.setdefault(sec, []).append(f"{name} = {text}")
+    return "".join(f"[{sec}]\n" + "\n".join(lines) + "\n" for sec, lines in sections.items())
+
+
+def search(conditions, model, measured: dict, fixed: list[str], listed: list, effects, n: int = DEFAULT_SEARCHED,
+           progress=print) -> dict | None:
+    """The next test (module note), or None when nothing is left to separate.  ``fixed``: the named model's
+    overrides; ``listed``: workflow.not_excluded's rows (each alternative at its ``farthest`` value)."""
+    if not listed:
+        return None
+    cands = candidates(conditions, n)
+    if not cands:
+        return None
+    by_name = {e.name: e for e in effects}
+    alts = [(x["name"], fixed + by_name[x["name"]].overrides(x["farthest"])) for x in listed]
+    points = [(c, list(fixed)) for c in cands] + [(c, over) for _, over in alts for c in cands]
+    progress(f"discrepancy: the next test, {len(cands)} condition(s) x {1 + len(alts)} model(s): {len(points)} runs")
+    feats = model.evaluate(points, "next test")
+    named = dict(zip([c.name for c in cands], feats[:len(cands)]))
+    rest = iter(feats[len(cands):])
+    by_alt = {name: {c.name: next(rest) for c in cands} for name, _ in alts}
+    noise = relative_noise(measured)
+    rows = []
+    for c in cands:
+        if named[c.name] is None:
+            rows.append({"condition": c.name, "settings": c.settings, "min_separation": None,
+                         "note": "the named model's run failed"})
+            continue
+        sep = {name: (separation(named[c.name], by_alt[name][c.name], noise) if by_alt[name][c.name] is not None
+                      else None) for name, _ in alts}
+        finite = [v for v in sep.values() if v is not None]
+        rows.append({"condition": c.name, "settings": c.settings, "separation": sep,
+                     "min_separation": min(finite) if finite else None})
+    ranked = [r for r in rows if r["min_separation"] is not None]
+    if not ranked:
+        return {"condition": None, "searched": rows, "runs": len(points),
+                "reason": "no candidate condition ran for the named model and an alternative"}
+    best = max(ranked, key=lambda r: r["min_separation"])
+    bc = next(c for c in cands if c.name == best["condition"])
+    predicted = {"named": _folder(model, bc, list(fixed))}
+    predicted.update({name: _folder(model, bc, over) for name, over in alts})
+    return {"condition": best["condition"], "settings": best["settings"],
+            "conditions_toml": conditions_toml(best["settings"]), "expected_separation_chi2": best["separation"],
+            "alternatives": {x["name"]: {x["key"]: x["farthest"]} for x in listed},
+            "predicted_runs": predicted, "searched": rows, "runs": len(points),
+            "rule": "the largest smallest separation over the alternatives (expected chi^2 at the measured noise)"}
+
+
+def _folder(model, cond: Condition, overrides: list[str]) -> str | None:
+    """The run folder of a prediction (the DEM model's cache), None for a model without folders."""
+    try:
+        from ccpj import config as C
+        return model.runs.get(C.config_hash(model.config(cond, overrides)))
+    except (AttributeError, TypeError):
+        return None
