@@ -36,6 +36,10 @@ def write(path, text):
 
 
 def run_discrepancy(measured, out, cache, *extra):
+    """The workflow's command line on the reduced beam; no next-test search unless ``extra`` asks for one
+    (its runs would add minutes to the suite; its logic is tested on the formulas below)."""
+    if "--next-test-conditions" not in extra:
+        extra = (*extra, "--next-test-conditions", "0")
     return subprocess.run([PY, "-m", "discrepancy", "--measured", str(measured), "--out", str(out), "--config",
                            str(BASE), "--cache", str(cache), *extra], cwd=ROOT, capture_output=True, text=True)
 
