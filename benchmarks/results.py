@@ -8,7 +8,7 @@ and compressive tests (RUNS/axial/axial_tests.csv), the string laws (RUNS/string
 pretension_map.csv, beam_laws.csv) and the rigid-bead cross-check (REPORTS/rigid_cross_check/
 summary.json).  Beside each figure of this model: the seed's FE and experiment where the seed prints
 one.  A part whose outputs are missing is listed as missing, not left out.  The page carries the
-model version, resolution, date and commit it was made from, so that it cannot pass for another's.
+model version, resolution, date and commit (the runs' own, from run.json) it was made from, so that it cannot pass for another's.
 """
 from __future__ import annotations
 
@@ -56,13 +56,15 @@ def bending_rows(runs: Path) -> tuple[list[str], dict]:
             rows.append(f"| bending, {a} deg, 50 N | {rec.get('status') if rec else 'missing'}: "
                         f"{(rec or {}).get('failure', 'no run')} | | | `{d}` |")
             continue
-        meta = {"model_version": rec.get("model_version"), "resolution": rec["config"]["numerics"]["resolution"]}
+        meta = {"model_version": rec.get("model_version"), "resolution": rec["config"]["numerics"]["resolution"],
+                "git_commit": rec.get("git_commit")}
         eb = rec["energy_books"]
         seed_e = f"FE {SEED_E_APP_MPA[0.15]}, exp. {SEED_E_APP_MPA['experiment']}" if a == 40 else "-"
         seed_eta = f"FE {SEED_LOSS[0.15]}, exp. {SEED_LOSS['experiment']}" if a == 40 else "-"
+        source = "Table S2 (friction 0.15)" if a == 40 else "- (no 90 deg number printed)"
         rows.append(f"| bending, {a} deg, 50 N: E_app (MPa) | {_num(m['apparent_bending_modulus_MPa'], '.1f')} | {seed_e} | "
-                    f"Table S2 (friction 0.15) | `{d}/metrics.json` |")
-        rows.append(f"| bending, {a} deg, 50 N: loss factor | {_num(m['loss_factor'], '.3f')} | {seed_eta} | Table S2 | "
+                    f"{source} | `{d}/metrics.json` |")
+        rows.append(f"| bending, {a} deg, 50 N: loss factor | {_num(m['loss_factor'], '.3f')} | {seed_eta} | {source} | "
                     f"`{d}/metrics.json` |")
         rows.append(f"| bending, {a} deg, 50 N: loop W_D / friction (mJ) | {_num(1e3 * m['W_D_J'], '.1f')} / "
                     f"{_num(1e3 * eb['friction_dissipation_J'], '.1f')} | friction {'~13' if a == 40 else '~1'} | Text S1, Fig. S28 | "
@@ -112,23 +114,23 @@ def axial_rows(runs: Path) -> list[str]:
 def string_rows(runs: Path) -> list[str]:
     rows = []
     pm = _csv(runs / "string_laws" / "pretension_map.csv")
-    where = f"`{runs / 'string_laws'}`"
+    where = runs / "string_laws"
     if pm is None:
-        rows.append(f"| string laws: Fig. S22 | missing | | | {where} |")
+        rows.append(f"| string laws: Fig. S22 | missing | | | `{where}` |")
     else:
         dem = pm[(pm.law == "ogden") & pm.source.str.startswith("DEM")]
         for t, ref in SEED_FIG_S22_MM.items():
             v = dem[dem.tension_N == t].end_displacement_mm
             rows.append(f"| Ogden string, end displacement at {t:g} N (mm) | {_num(float(v.iloc[0]) if len(v) else None, '.1f')} | "
-                        f"{ref:g} | Fig. S22 | {where}/pretension_map.csv |")
+                        f"{ref:g} | Fig. S22 (the notes' reading) | `{where / 'pretension_map.csv'}` |")
     bl = _csv(runs / "string_laws" / "beam_laws.csv")
     if bl is None:
-        rows.append(f"| string laws in the beam | missing | | | {where} |")
+        rows.append(f"| string laws in the beam | missing | | | `{where}` |")
     else:
         for r in bl.itertuples():
             value = (f"{r.E_app_MPa:.1f}, {r.loss_factor:.3f}" if r.status == "ok" else f"{r.status}: {r.failure}")
             rows.append(f"| {r.law} string, {r.cone_angle_deg} deg: E_app (MPa), loss factor | {value} | - | Text S5 | "
-                        f"{where}/beam_laws.csv |")
+                        f"`{where / 'beam_laws.csv'}` |")
     return rows
 
 
@@ -137,8 +139,8 @@ def rigid_rows(reports: Path) -> list[str]:
     where = f"`{reports / 'rigid_cross_check/summary.json'}`"
     if s is None:
         return [f"| rigid-bead model (Text S8) | missing | | | {where} |"]
-    rows = [f"| rigid-bead model: breaking force, {label} (N) | {f:.2f} | 3.03 (40 deg, 50 N, Table S5) | Text S8 | {where} |"
-            for label, f in s["rigid_breaking_force_N"].items()]
+    rows = [f"| rigid-bead model (40 deg, 50 N): breaking force, {label} (N) | {f:.2f} | - (no number printed) | "
+            f"Text S8, Table S5 | {where} |" for label, f in s["rigid_breaking_force_N"].items()]
     for d in s.get("dem") or []:
         rows.append(f"| DEM 40 deg beam, {d['bead_modulus_GPa']:g} GPa: breaking force (N) | "
                     f"{_num(d.get('breaking_force_N'), '.2f')} | below the rigid bound | Text S9 | {where} |")
@@ -160,7 +162,7 @@ def page(runs: Path, reports: Path) -> str:
         "# Results of the main job",
         "",
         f"Written by `benchmarks/results.py` from the outputs of `./run_all.sh` on {time.strftime('%Y-%m-%d')}, "
-        f"commit {commit()}, model version {meta.get('model_version', C.MODEL_VERSION)}, "
+        f"commit {(meta.get('git_commit') or commit())[:7]} (the runs'), model version {meta.get('model_version', C.MODEL_VERSION)}, "
         f"{meta.get('resolution', '?')} resolution. Every number is read from the file named in its row; rerun the "
         "main job and this page follows. What the gaps to the seed mean, and what was tried: "
         "[fidelity.md](fidelity.md); the model: [model.md](model.md).",

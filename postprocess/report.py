@@ -251,7 +251,7 @@ def write_report(runs, out: Path, sections: list[Path] = (), discrepancy: Path |
     parts = ["<!doctype html><meta charset='utf-8'><title>CCPJ-DEM report</title>",
              "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}"
              "table.t{border-collapse:collapse;font-size:13px}table.t td,table.t th{padding:3px 6px;border-bottom:1px solid #ddd}"
-             "table.t th{white-space:normal;max-width:7em;overflow-wrap:anywhere;vertical-align:bottom}"
+             "table.t th{white-space:normal;max-width:8em;overflow-wrap:break-word;vertical-align:bottom}"
              ".wide{overflow-x:auto}.fail{color:#b00}img{max-width:100%;border:1px solid #eee;margin:6px 0}pre{background:#f6f6f6;padding:8px;font-size:12px;overflow:auto}</style>",
              "<h1>CCPJ-DEM study report</h1>"]
     failed = summ[summ["status"] != "ok"] if len(summ) else summ
