@@ -106,7 +106,8 @@ for s in "${steps[@]}"; do
   now=$(($(date +%s) - t0))
   # time left: the expected seconds still to go, scaled by how this run has kept to the expectations so far
   left=$((total - done_expected))
-  if [[ $done_expected -gt 0 && $now -gt 0 ]]; then left=$((left * now / done_expected)); fi
+  # (once a minute of the expected work is done: the first seconds say nothing of the machine's pace)
+  if [[ $done_expected -ge 60 && $now -gt 0 ]]; then left=$((left * now / done_expected)); fi
   log="$logs/$(printf '%02d' "$k")_$(echo "$name" | tr -cs 'A-Za-z0-9' '_' | cut -c1-40 | sed 's/_$//').log"
   echo "[$k/$n] $name | elapsed $(clock "$now") | about $(clock "$left") left | log $log"
   if [[ "$cmd" == "report" ]]; then report >"$log" 2>&1; else bash -c "$cmd" >"$log" 2>&1; fi
