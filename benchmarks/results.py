@@ -47,14 +47,20 @@ def _csv(path: Path) -> pd.DataFrame | None:
     return pd.read_csv(path) if path.is_file() else None
 
 
+def _row(quantity: str, value: str, seed: str = "-", source: str = "", where: Path | str = "") -> str:
+    """One line of the table: quantity, this model, the seed's number, the seed's source, the file read."""
+    return f"| {quantity} | {value} | {seed} | {source} | `{where}` |"
+
+
 def bending_rows(runs: Path) -> tuple[list[str], dict]:
     rows, meta = [], {}
     for a in (40, 90):
         d = runs / f"bending_a{a}_50N"
         rec, m = _json(d / "run.json"), _json(d / "metrics.json")
+        what = f"bending, {a} deg, 50 N"
         if not rec or rec.get("status") != "ok" or not m:
-            rows.append(f"| bending, {a} deg, 50 N | {rec.get('status') if rec else 'missing'}: "
-                        f"{(rec or {}).get('failure', 'no run')} | | | `{d}` |")
+            rows.append(_row(what, f"{rec.get('status') if rec else 'missing'}: {(rec or {}).get('failure', 'no run')}",
+                             "", "", d))
             continue
         meta = {"model_version": rec.get("model_version"), "resolution": rec["config"]["numerics"]["resolution"],
                 "git_commit": rec.get("git_commit")}
@@ -62,52 +68,53 @@ def bending_rows(runs: Path) -> tuple[list[str], dict]:
         seed_e = f"FE {SEED_E_APP_MPA[0.15]}, exp. {SEED_E_APP_MPA['experiment']}" if a == 40 else "-"
         seed_eta = f"FE {SEED_LOSS[0.15]}, exp. {SEED_LOSS['experiment']}" if a == 40 else "-"
         source = "Table S2 (friction 0.15)" if a == 40 else "- (no 90 deg number printed)"
-        rows.append(f"| bending, {a} deg, 50 N: E_app (MPa) | {_num(m['apparent_bending_modulus_MPa'], '.1f')} | {seed_e} | "
-                    f"{source} | `{d}/metrics.json` |")
-        rows.append(f"| bending, {a} deg, 50 N: loss factor | {_num(m['loss_factor'], '.3f')} | {seed_eta} | {source} | "
-                    f"`{d}/metrics.json` |")
-        rows.append(f"| bending, {a} deg, 50 N: loop W_D / friction (mJ) | {_num(1e3 * m['W_D_J'], '.1f')} / "
-                    f"{_num(1e3 * eb['friction_dissipation_J'], '.1f')} | friction {'~13' if a == 40 else '~1'} | Text S1, Fig. S28 | "
-                    f"`{d}/run.json` |")
-        rows.append(f"| bending, {a} deg, 50 N: F(20 mm) (N), residual travel (mm), books | "
-                    f"{_num(m['force_at_max_displacement_N'], '.2f')}, {_num(m['residual_displacement_mm'], '.3f')}, "
-                    f"{_num(100 * eb['residual_fraction_of_loading_work'], '+.2f')} % | - | | `{d}/metrics.json` |")
+        rows += [
+            _row(f"{what}: E_app (MPa)", _num(m["apparent_bending_modulus_MPa"], ".1f"), seed_e, source, d / "metrics.json"),
+            _row(f"{what}: loss factor", _num(m["loss_factor"], ".3f"), seed_eta, source, d / "metrics.json"),
+            _row(f"{what}: loop W_D / friction (mJ)",
+                 f"{_num(1e3 * m['W_D_J'], '.1f')} / {_num(1e3 * eb['friction_dissipation_J'], '.1f')}",
+                 f"friction {'~13' if a == 40 else '~1'}", "Text S1, Fig. S28", d / "run.json"),
+            _row(f"{what}: F(20 mm) (N), residual travel (mm), books",
+                 f"{_num(m['force_at_max_displacement_N'], '.2f')}, {_num(m['residual_displacement_mm'], '.3f')}, "
+                 f"{_num(100 * eb['residual_fraction_of_loading_work'], '+.2f')} %", "-", "", d / "metrics.json")]
     return rows, meta
 
 
 def table_s2_rows(runs: Path) -> list[str]:
-    df = _csv(runs / "table_s2" / "table_s2.csv")
+    where = runs / "table_s2" / "table_s2.csv"
+    df = _csv(where)
     if df is None:
-        return [f"| Table S2 | missing | | | `{runs / 'table_s2'}` |"]
+        return [_row("Table S2", "missing", "", "", where)]
     rows = []
     for r in df.itertuples():
         mu = round(float(r.bead_bead_friction), 2)
         if r.status != "ok":
-            rows.append(f"| Table S2, friction {mu:.2f} | {r.status}: {r.failure} | | | `{runs / 'table_s2/table_s2.csv'}` |")
+            rows.append(_row(f"Table S2, friction {mu:.2f}", f"{r.status}: {r.failure}", "", "", where))
             continue
-        rows.append(f"| Table S2, friction {mu:.2f}: E_app (MPa), loss factor | {r.E_app_MPa:.1f}, {r.loss_factor:.3f} | "
-                    f"FE {SEED_E_APP_MPA.get(mu, '-')}, {SEED_LOSS.get(mu, '-')} | Table S2 | `{runs / 'table_s2/table_s2.csv'}` |")
+        rows.append(_row(f"Table S2, friction {mu:.2f}: E_app (MPa), loss factor", f"{r.E_app_MPa:.1f}, {r.loss_factor:.3f}",
+                         f"FE {SEED_E_APP_MPA.get(mu, '-')}, {SEED_LOSS.get(mu, '-')}", "Table S2", where))
     return rows
 
 
 def axial_rows(runs: Path) -> list[str]:
     df = _csv(runs / "axial" / "axial_tests.csv")
-    where = f"`{runs / 'axial/axial_tests.csv'}`"
+    where = runs / "axial" / "axial_tests.csv"
     if df is None:
-        return [f"| tensile and compressive tests | missing | | | {where} |"]
+        return [_row("tensile and compressive tests", "missing", "", "", where)]
     ok = df[df.status == "ok"]
-    rows = [f"| tensile and compressive tests: cases run | {len(ok)} of {len(df)} | - | Figs. S4, S5 | {where} |"]
+    rows = [_row("tensile and compressive tests: cases run", f"{len(ok)} of {len(df)}", "-", "Figs. S4, S5", where)]
     ten = ok[(ok.test == "tensile") & (ok.pretension_N > 0)]
     if len(ten):
         err = ((ten.knee_force_N - ten.pretension_N).abs() / ten.pretension_N).max()
-        rows.append(f"| tensile: knee force against the pretension (largest error) | {100 * err:.1f} % | at the pretension | "
-                    f"Text S3 | {where} |")
+        rows.append(_row("tensile: knee force against the pretension (largest error)", f"{100 * err:.1f} %",
+                         "at the pretension", "Text S3", where))
         after = (ten.final_stiffness_N_per_mm / ten.string_stiffness_N_per_mm)
-        rows.append(f"| tensile: stiffness after the knee / the string's EA/L | {after.min():.2f}-{after.max():.2f} | 1 | Text S3 | {where} |")
+        rows.append(_row("tensile: stiffness after the knee / the string's EA/L", f"{after.min():.2f}-{after.max():.2f}",
+                         "1", "Text S3", where))
     com = ok[ok.test == "compressive"]
     for a in sorted(com.cone_angle_deg.unique()):
         k = com[com.cone_angle_deg == a].initial_stiffness_N_per_mm
-        rows.append(f"| compressive, {a:g} deg: stiffness (N/mm) | {k.min():.0f}-{k.max():.0f} | - | Fig. S5 | {where} |")
+        rows.append(_row(f"compressive, {a:g} deg: stiffness (N/mm)", f"{k.min():.0f}-{k.max():.0f}", "-", "Fig. S5", where))
     return rows
 
 
@@ -116,34 +123,34 @@ def string_rows(runs: Path) -> list[str]:
     pm = _csv(runs / "string_laws" / "pretension_map.csv")
     where = runs / "string_laws"
     if pm is None:
-        rows.append(f"| string laws: Fig. S22 | missing | | | `{where}` |")
+        rows.append(_row("string laws: Fig. S22", "missing", "", "", where))
     else:
         dem = pm[(pm.law == "ogden") & pm.source.str.startswith("DEM")]
         for t, ref in SEED_FIG_S22_MM.items():
             v = dem[dem.tension_N == t].end_displacement_mm
-            rows.append(f"| Ogden string, end displacement at {t:g} N (mm) | {_num(float(v.iloc[0]) if len(v) else None, '.1f')} | "
-                        f"{ref:g} | Fig. S22 (the notes' reading) | `{where / 'pretension_map.csv'}` |")
+            rows.append(_row(f"Ogden string, end displacement at {t:g} N (mm)", _num(float(v.iloc[0]) if len(v) else None, ".1f"),
+                             f"{ref:g}", "Fig. S22 (the notes' reading)", where / "pretension_map.csv"))
     bl = _csv(runs / "string_laws" / "beam_laws.csv")
     if bl is None:
-        rows.append(f"| string laws in the beam | missing | | | `{where}` |")
+        rows.append(_row("string laws in the beam", "missing", "", "", where))
     else:
         for r in bl.itertuples():
             value = (f"{r.E_app_MPa:.1f}, {r.loss_factor:.3f}" if r.status == "ok" else f"{r.status}: {r.failure}")
-            rows.append(f"| {r.law} string, {r.cone_angle_deg} deg: E_app (MPa), loss factor | {value} | - | Text S5 | "
-                        f"`{where / 'beam_laws.csv'}` |")
+            rows.append(_row(f"{r.law} string, {r.cone_angle_deg} deg: E_app (MPa), loss factor", value, "-", "Text S5",
+                             where / "beam_laws.csv"))
     return rows
 
 
 def rigid_rows(reports: Path) -> list[str]:
-    s = _json(reports / "rigid_cross_check" / "summary.json")
-    where = f"`{reports / 'rigid_cross_check/summary.json'}`"
+    where = reports / "rigid_cross_check" / "summary.json"
+    s = _json(where)
     if s is None:
-        return [f"| rigid-bead model (Text S8) | missing | | | {where} |"]
-    rows = [f"| rigid-bead model (40 deg, 50 N): breaking force, {label} (N) | {f:.2f} | - (no number printed) | "
-            f"Text S8, Table S5 | {where} |" for label, f in s["rigid_breaking_force_N"].items()]
+        return [_row("rigid-bead model (Text S8)", "missing", "", "", where)]
+    rows = [_row(f"rigid-bead model (40 deg, 50 N): breaking force, {label} (N)", f"{f:.2f}", "- (no number printed)",
+                 "Text S8, Table S5", where) for label, f in s["rigid_breaking_force_N"].items()]
     for d in s.get("dem") or []:
-        rows.append(f"| DEM 40 deg beam, {d['bead_modulus_GPa']:g} GPa: breaking force (N) | "
-                    f"{_num(d.get('breaking_force_N'), '.2f')} | below the rigid bound | Text S9 | {where} |")
+        rows.append(_row(f"DEM 40 deg beam, {d['bead_modulus_GPa']:g} GPa: breaking force (N)",
+                         _num(d.get("breaking_force_N"), ".2f"), "below the rigid bound", "Text S9", where))
     return rows
 
 
