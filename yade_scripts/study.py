@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 import time
@@ -89,7 +90,10 @@ def main(argv=None) -> int:
         cmd = [PY, str(ROOT / "yade_scripts" / "run_test.py"), "--out", str(out)]
         for o in over + extra:
             cmd += ["--set", o]
-        rc = subprocess.call(cmd)
+        # one OpenMP thread a case when cases share the cores: two 2-thread YADE processes on 2 cores spin
+        # against each other (the default study took 300 s a cycle that way, against 75 s one at a time)
+        env = dict(os.environ, OMP_NUM_THREADS="1") if args.workers > 1 and len(todo) > 1 else None
+        rc = subprocess.call(cmd, env=env)
         if rc != 0:
             failed.append(name)
             print(f"[{n}/{len(cases)}] {name}: FAILED (exit {rc}), see {out / 'run.json'}", flush=True)
