@@ -126,20 +126,23 @@ summary=$($PY - "${case_dirs[@]}" <<'EOF'
 import json, sys
 from pathlib import Path
 recs = sorted(p for d in sys.argv[1:] if Path(d).is_dir() for p in Path(d).rglob("run.json"))
-failed = []
+failed, findings = [], []
 for p in recs:
     try:
         st = json.loads(p.read_text()).get("status")
     except (OSError, ValueError):
         st = "unreadable"
-    if st != "ok":
+    if st == "not_held":            # the beam cannot hold its shape at rest: a result, shown in the report
+        findings.append(str(p.parent))
+    elif st != "ok":
         failed.append(f"{p.parent} ({st})")
-print(len(recs), len(failed))
+print(len(recs), len(failed), len(findings))
 for f in failed[:20]:
     print(f)
 EOF
 )
-read -r n_cases n_failed <<<"$(head -1 <<<"$summary")"
+read -r n_cases n_failed n_findings <<<"$(head -1 <<<"$summary")"
+[[ "$n_findings" != "0" ]] && echo "run_all.sh: $n_findings case(s) cannot hold their shape at rest (a finding, not a failed run: the report lists them)"
 elapsed=$(($(date +%s) - t0))
 if [[ ${#failed_steps[@]} -gt 0 || "$n_failed" != "0" ]]; then
   tail -n +2 <<<"$summary" | sed 's/^/  failed: /'

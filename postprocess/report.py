@@ -254,7 +254,13 @@ def write_report(runs, out: Path, sections: list[Path] = (), discrepancy: Path |
              "table.t th{white-space:normal;max-width:8em;overflow-wrap:break-word;vertical-align:bottom}"
              ".wide{overflow-x:auto}.fail{color:#b00}img{max-width:100%;border:1px solid #eee;margin:6px 0}pre{background:#f6f6f6;padding:8px;font-size:12px;overflow:auto}</style>",
              "<h1>CCPJ-DEM study report</h1>"]
-    failed = summ[summ["status"] != "ok"] if len(summ) else summ
+    held = summ[summ["status"] == "not_held"] if len(summ) else summ
+    if len(held):
+        # the physics' answer, not the model's failure (ccpj.cli.ShapeNotHeld)
+        parts.append("<h2>Findings: beams that cannot hold their shape at rest</h2><ul>" + "".join(
+            f"<li><b>{html.escape(str(r.run))}</b> (cone {r.cone_angle_deg} deg, {r.pretension_N} N): "
+            f"{html.escape(str(r.failure))}</li>" for r in held.itertuples()) + "</ul>")
+    failed = summ[~summ["status"].isin(["ok", "not_held"])] if len(summ) else summ
     if len(failed):
         diagnosis = {r["name"]: _overlap_diagnosis(r) for r in runs}
         parts.append("<h2 class='fail'>Failed runs</h2><ul>" + "".join(

@@ -75,12 +75,15 @@ def main(argv=None) -> int:
     with dask_client(args.scheduler, args.workers, args.dashboard) as client:
         rows = run_table_jobs({group: (jobs, table_keys(cases), args.out / "results.csv")}, client, args.force,
                               print_flush)[group]
-    n_failed = sum(r["status"] != "ok" for r in rows)
+    # a beam that cannot hold its shape (status "not_held") is a result of the sweep, not a failed case
+    n_held = sum(r["status"] == "not_held" for r in rows)
+    n_failed = sum(r["status"] not in ("ok", "not_held") for r in rows)
     write_json(args.out / "sweep.json", {
-        "table": str(args.table), "cases": len(rows), "failed": n_failed,
+        "table": str(args.table), "cases": len(rows), "failed": n_failed, "not_held": n_held,
         "skipped": sum(bool(r["skipped"]) for r in rows), "wall_time_s": time.time() - t0,
         "scheduler": args.scheduler or "local", "extra_overrides": extra})
-    print_flush(f"sweep: {len(rows) - n_failed} of {len(rows)} cases ok in {time.time() - t0:.0f} s; "
+    print_flush(f"sweep: {len(rows) - n_failed - n_held} of {len(rows)} cases ok"
+                + (f", {n_held} cannot hold their shape" if n_held else "") + f" in {time.time() - t0:.0f} s; "
                 f"{args.out / 'results.csv'}")
     return 1 if n_failed else 0
 

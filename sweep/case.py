@@ -76,7 +76,7 @@ def run_case(root: str, python: str, name: str, overrides: list, base_config, ou
                                      pass_fds=(lock.fileno(),))
             row["wall_time_s"] = time.time() - t0
             rec = read_run_record(out_dir)
-            if rc != 0 and rec.get("status") != "failed":
+            if rc != 0 and rec.get("status") not in ("failed", "not_held"):
                 tail = (out_dir / "log.txt").read_text().strip().splitlines()[-1:] or [""]
                 row["failure"] = f"exit {rc}: {tail[0][:300]}"
                 return row

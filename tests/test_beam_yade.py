@@ -57,6 +57,18 @@ def test_sinking_beads_stop_the_run_without_a_curve(cli, tmp_path):
     assert "half-space approach under the same forces" in res.stdout and (out / "half_space_check.csv").is_file()
 
 
+def test_a_beam_that_cannot_hold_its_shape_is_a_finding_not_a_failure(cli, tmp_path):
+    """Issue 31: with no pretension the beads are not jammed and the cantilever sinks under its weight.  That is
+    the physics' answer (status "not_held", exit 4, the sag in the reason), not a failed run (status "failed",
+    exit 3), and there is no curve."""
+    res, out = run(cli, tmp_path, "test.pretension_N=0", "bead.count=5", "test.max_displacement_mm=1")
+    assert res.returncode == 4 and res.stderr.strip().splitlines()[-1].startswith("not held: "), res.stderr[-500:]
+    rec = json.loads((out / "run.json").read_text())
+    assert rec["status"] == "not_held" and "does not hold its shape" in rec["failure"], rec.get("failure")
+    assert rec["checks"]["at_rest"]["tip_sag_mm"] > rec["checks"]["at_rest"]["tip_sag_limit_mm"]
+    assert not (out / "curve.csv").exists()
+
+
 @pytest.fixture(scope="module")
 def short_cycle_90(tmp_path_factory):
     """A 90 deg beam, 50 N, with gravity, 1 mm down and back."""

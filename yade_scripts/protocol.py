@@ -31,7 +31,7 @@ import numpy as np
 
 from yade_env import O, rotation_matrix, vec3, wrapper, yade_log_off
 
-from ccpj.cli import SimulationError
+from ccpj.cli import ShapeNotHeld, SimulationError
 from beam_assembly import GRAVITY, Beam
 from ccpj.contact_layout import GUIDE_INSET, plane_strain_modulus
 from ccpj.stroke import cruise_speed, end_ramp
@@ -555,8 +555,8 @@ class BeamTest:
         self.checks["at_rest"].update({k: acc[k] for k in ("max_overlap_to_half_space", "max_overlap_to_probe_radius")})
         if sag > sag_limit:
             gaps = (f" + {self.misalignment_sag() * 1e3:.3f} mm its seating gaps allow" if self.beam.seating_gaps_mm else "")
-            raise SimulationError(f"after pretension the tip sinks {sag * 1e3:.3f} mm under self-weight "
-                                  f"(> {MAX_TIP_SAG * 1e3} mm{gaps}): the beam does not hold its shape")
+            raise ShapeNotHeld(f"after pretension the tip sinks {sag * 1e3:.3f} mm under self-weight "
+                               f"(> {MAX_TIP_SAG * 1e3} mm{gaps}): the beam does not hold its shape")
         if self.si.pretension > 0 and mismatch > MAX_TENSION_MISMATCH:
             raise SimulationError(f"at rest the tip tension {tt:.2f} N differs from the base {tb:.2f} N by "
                                   f"{mismatch * 100:.1f} % (> {MAX_TENSION_MISMATCH * 100:.0f} %)")

@@ -9,7 +9,8 @@ configuration, versions, wall time, steps, time step, stability checks and
 energy books), DIR/config.toml and, with output.vtk = true, DIR/vtk/*.vtu.
 A run that goes unstable writes run.json with status "failed", no curve, and
 DIR/contacts_at_failure.csv (every probe contact at that moment, for
-postprocess/half_space.py).
+postprocess/half_space.py), and exits 3; a beam that cannot hold its shape at rest
+(too little tension to jam it) is a finding: status "not_held", no curve, exit 4.
 
 Under yade-batch the parameters come from the table: columns named like the
 configuration keys with '.' written '__' (bead__cone_angle_deg), plus `out`.
@@ -34,7 +35,7 @@ import pandas as pd  # noqa: E402
 
 from ccpj import config as C  # noqa: E402
 from ccpj.bead_compliance import check_body  # noqa: E402
-from ccpj.cli import SimulationError, run_main  # noqa: E402
+from ccpj.cli import ShapeNotHeld, SimulationError, run_main  # noqa: E402
 from ccpj.half_space import CONTACT_COLUMNS  # noqa: E402
 from ccpj.io import write_csv, write_json, write_text  # noqa: E402
 
@@ -106,7 +107,8 @@ def simulate(cfg: dict, out: Path, progress=print) -> tuple:
         record["energy_books"] = test.energy_books()
         record["status"] = "ok"
     except SimulationError as exc:
-        record["status"] = "failed"
+        # a beam that cannot hold its shape at rest is a finding (ShapeNotHeld), any other stop a failure
+        record["status"] = "not_held" if isinstance(exc, ShapeNotHeld) else "failed"
         record["failure"] = str(exc)
         samples = None
         # the state that failed, for diagnosis (postprocess/half_space.py); not a curve
@@ -158,6 +160,8 @@ def main(argv=None) -> int:
         if contact_maps:
             write_csv(out / "contact_maps.csv", pd.DataFrame(contact_maps))
     write_json(out / "run.json", record)
+    if record["status"] == "not_held":
+        raise ShapeNotHeld(record["failure"])
     if record["status"] != "ok":
         raise SimulationError(record["failure"])
     eb = record["energy_books"]
