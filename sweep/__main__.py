@@ -9,7 +9,7 @@ log.txt); DIR/results.csv has one row per finished case (the table's keys,
 status, wall time, failure, and every figure of metrics.json) and is rewritten
 atomically as each case ends.  A case already complete for the configuration it
 would run now is skipped (--force reruns), so a killed sweep started again
-loses nothing and runs nothing twice.  Exit 0 when every case is ok, 1 when one
+loses nothing and runs nothing twice.  Exit 0 when every case is ok or cannot hold its shape (status not_held, a finding), 1 when one
 failed (its reason is in results.csv), 2 on bad input.
 """
 from __future__ import annotations
