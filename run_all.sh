@@ -42,7 +42,7 @@ logs="reports/logs"; mkdir -p "$logs"
 # measured on a fresh clone (README); they only scale the estimate of the time left.
 steps=()
 add() { steps+=("$1|$2|$3"); }
-if [[ -n "$quick" ]]; then e=(5 90 200 120 200 60); else e=(5 240 330 230 420 60); fi
+if [[ -n "$quick" ]]; then e=(5 90 200 120 200 60); else e=(5 75 135 150 450 50); fi
 add "bead meshes" "${e[0]}" "for a in 40 90; do $PY bead_meshes/generate.py --cone-angle \$a --out bead_meshes/bead_a\$a.stl || exit 1; done"
 add "bending at 40 and 90 deg, 50 N ($runs)" "${e[1]}" "$PY yade_scripts/study.py $quick $force --runs $runs"
 add "tensile and compressive tests ($runs/axial)" "${e[2]}" "$PY benchmarks/axial_physics.py --resolution $res --runs $runs/axial $force"
@@ -63,7 +63,7 @@ if [[ -n "$full" ]]; then
       "$PY yade_scripts/study.py --study fig_s34 --quick $force --runs runs/fig_s34 && $PY theory/cross_check.py --runs runs/fig_s34 --out reports/fig_s34"
   [[ -n "$disc" ]] && add "discrepancy workflow study ($runs/discrepancy)" 8400 "$PY -m discrepancy.study --out $runs/discrepancy"
 fi
-add "metrics and report (reports/index.html)" 40 "report"
+add "metrics and report (reports/index.html)" 55 "report"
 
 n=${#steps[@]}
 total=0; for s in "${steps[@]}"; do IFS='|' read -r _ sec _ <<<"$s"; total=$((total + sec)); done
