@@ -267,9 +267,13 @@ def write_report(runs, out: Path, sections: list[Path] = (), discrepancy: Path |
             f"<li class='fail'><b>{html.escape(str(r.run))}</b>: {html.escape(str(r.failure))}"
             f"{html.escape(diagnosis.get(r.run, ''))}</li>" for r in failed.itertuples()) + "</ul>")
     # the reasons of failures are listed above; the table stays narrow
-    # the figures a reader compares; steps, W_S and the model version stay in summary.csv
-    parts.append("<h2>Runs</h2>" + _table_html(summ.drop(columns=["failure", "steps", "W_S_J", "model_version"],
-                                                         errors="ignore")))
+    # the figures a reader compares, narrow enough for a 1280 px window; steps, W_S, the resolution and the
+    # model version stay in summary.csv (the resolution is in the run's name when it is not the default)
+    shown = summ.drop(columns=["failure", "steps", "W_S_J", "model_version", "resolution"], errors="ignore")
+    if "energy_residual_fraction" in shown:
+        shown = shown.assign(energy_residual_fraction=100 * shown["energy_residual_fraction"]).rename(
+            columns={"energy_residual_fraction": "books_residual_pct"})
+    parts.append("<h2>Runs</h2>" + _table_html(shown))
     if len(s2):
         parts.append("<h2>Table S2: experiment, seed FE, this model</h2>" + _table_html(s2))
     for f in figs:
