@@ -106,11 +106,13 @@ def test_the_dem_joint_bends_with_the_fe_body_compliance_added(joints):
     assert added == pytest.approx(fe, rel=0.10)
 
 
-@pytest.mark.xfail(strict=True, reason="issue 30, known: the seated cone's contacts slide under more axial load "
-                                       "(the rigid joint is 39 % softer axially than its sticking springs say), so "
-                                       "the series body springs, sized on sticking springs, add 37 % more axial "
-                                       "compliance than the FE's")
 def test_the_dem_joint_shortens_with_the_fe_body_compliance_added(joints):
+    """The same for the axial shortening.  Until model version 10 this failed (strict xfail): the string,
+    pulled from rest through the bores, left the seated cone's contacts at their friction limit, so under more
+    axial load they slid (the rigid joint 39 % softer axially than its sticking springs) and the body springs
+    added 37 % more than the FE's.  Threaded at its pretension (model version 11) the joint seats without that
+    slip: the rigid joint is 8.9e-8 m/N against its springs' 8.2e-8, and the body springs add 1.13e-7 m/N
+    against the FE's 1.19e-7 (-6 %; the rotation +7 %; 21 December 2026, fast)."""
     added = joints[1]["axial_m_per_N"] - joints[0]["axial_m_per_N"]
     fe = BC.fe_flexibility(BeadGeometry.from_mm(15, 15, 0.78, 40), E, NU)[0]
     assert added == pytest.approx(fe, rel=0.10)

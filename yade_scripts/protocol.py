@@ -453,12 +453,17 @@ class BeamTest:
         v_max = self.si.pretension_speed
         chunk = max(1, int(2e-4 / O.dt))
         t0 = O.time
-        threaded_mm = self._thread_at_tension(target) * 1e3 if target > 0 else 0.0
+        threaded_mm = self._thread_at_tension(target, chunk) * 1e3 if target > 0 else 0.0
         if target > 0:
+            held = 0
             while True:
                 T = self.mon.tension_base()
                 err = target - T
-                if abs(err) < 0.002 * target:
+                # held for five chunks in a row: the threaded tension seats the beads at once, and a beam still
+                # moving when the pull stops would settle below the target (the hysteretic string's stuck
+                # sliders took 0.9 % off it)
+                held = held + 1 if abs(err) < 0.002 * target else 0
+                if held >= 5:
                     break
                 # proportional approach: the last 20 % of the force slows the pull
                 anchor.state.vel = V3(-v_max * float(np.clip(err / (0.2 * target), -1, 1)), 0, 0)
@@ -501,7 +506,9 @@ class BeamTest:
             total += axial if self.gravity_axis == 0 else rotation * (tip_x - (j + 1) * L)
         return total
 
-    def _thread_at_tension(self, tension: float) -> float:
+    THREADING_STEPS = 20      # the threaded strain comes on in this many increments, a pull chunk apart
+
+    def _thread_at_tension(self, tension: float, chunk: int) -> float:
         """Give every string element the strain of ``tension`` (the law's) where it was built, as if the
         cord had been threaded through the held beads at that tension; returns the stretch it stands for
         (m).  Pulling it there instead slides the string 9 mm (linear law) to 21 mm (Ogden) through the
@@ -509,20 +516,29 @@ class BeamTest:
         guide, where a hand-over at a kink makes energy (ccpj/contact_layout.py GUIDE_INSET).  Threaded,
         the nodes stay 0.5 mm from the rings; the pull that follows only makes up the beads' seating.
         The element's force is kn (un - unp) (YADE's CohFrictPhys; negative in tension): the linear law's
-        offset unp moves by the stretch; a law of string_elements.py moves its stress-free reference."""
-        eps = float((self.string.law if self.string is not None else axial_law(self.cfg["string"]))
-                    .strain_at_tension(tension))
-        stretch = 0.0
-        for j, (a, b) in enumerate(self.beam.segment_pairs()):
-            rest = (O.bodies[a].state.pos - O.bodies[b].state.pos).norm()
-            stretch += eps * rest
-            if self.string is None:
-                O.interactions[a, b].phys.unp += eps * rest
-            else:
-                self.string.un0[j] += eps * rest
+        offset unp moves by the stretch; a law of string_elements.py moves its stress-free reference.
+        The strain comes on in THREADING_STEPS increments, ``chunk`` steps apart, with the overlap checks
+        after each (all at once, 50 N struck 0.001 GPa beads so hard that one flew off at 2.1 m/s)."""
         if self.string is not None:
-            self.string.update()
-        return stretch
+            law = self.string.law
+        else:       # YADE's own linear law: a hysteretic string of zero loss on it is the linear model to the bit
+            law = axial_law(self.cfg["string"])
+            law = getattr(law, "elastic", law)
+        eps = float(law.strain_at_tension(tension))
+        pairs = self.beam.segment_pairs()
+        rests = [(O.bodies[a].state.pos - O.bodies[b].state.pos).norm() for a, b in pairs]
+        for step in range(self.THREADING_STEPS):
+            for j, ((a, b), rest) in enumerate(zip(pairs, rests)):
+                add = eps * rest / self.THREADING_STEPS
+                if self.string is None:
+                    O.interactions[a, b].phys.unp += add
+                else:
+                    self.string.un0[j] += add
+            if self.string is not None:
+                self.string.update()
+            self._run(chunk)
+            self.mon.check_overlap(self.mon.contacts(), f"threading the string at {tension * (step + 1) / self.THREADING_STEPS:.2f} N")
+        return eps * sum(rests)
 
     def settle(self, max_time: float = 0.3) -> None:
         """Damped rest under gravity and the held string; then the stability checks."""
