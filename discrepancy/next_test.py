@@ -25,16 +25,21 @@ from discrepancy.features import DEFAULT_RELATIVE, FEATURES, MODEL_RELATIVE
 from discrepancy.measured import Condition
 
 # the conditions searched, in this order (the first N that the measured set does not hold): the seed's rigs
-# at the tensions and angles its figures use (Figs. S3-S5, S38, Text S2)
+# at the tensions and angles its figures use (Figs. S3-S5, S38, Text S2); the axial tests at the seed's own
+# travels (Figs. S4, S5), whatever travel a base configuration sets for bending
 CANDIDATES = [
     ("bending_a40_20N", {"test.type": "bending", "bead.cone_angle_deg": 40, "test.pretension_N": 20}),
     ("bending_a90_20N", {"test.type": "bending", "bead.cone_angle_deg": 90, "test.pretension_N": 20}),
     ("bending_a40_120N", {"test.type": "bending", "bead.cone_angle_deg": 40, "test.pretension_N": 120}),
-    ("tensile_a40_50N", {"test.type": "tensile", "bead.cone_angle_deg": 40, "test.pretension_N": 50}),
-    ("compressive_a40_50N", {"test.type": "compressive", "bead.cone_angle_deg": 40, "test.pretension_N": 50}),
+    ("tensile_a40_50N", {"test.type": "tensile", "bead.cone_angle_deg": 40, "test.pretension_N": 50,
+                         "test.max_displacement_mm": 1.0}),
+    ("compressive_a40_50N", {"test.type": "compressive", "bead.cone_angle_deg": 40, "test.pretension_N": 50,
+                             "test.max_displacement_mm": 0.5}),
     ("bending_a90_120N", {"test.type": "bending", "bead.cone_angle_deg": 90, "test.pretension_N": 120}),
-    ("tensile_a90_50N", {"test.type": "tensile", "bead.cone_angle_deg": 90, "test.pretension_N": 50}),
-    ("compressive_a90_50N", {"test.type": "compressive", "bead.cone_angle_deg": 90, "test.pretension_N": 50}),
+    ("tensile_a90_50N", {"test.type": "tensile", "bead.cone_angle_deg": 90, "test.pretension_N": 50,
+                         "test.max_displacement_mm": 1.0}),
+    ("compressive_a90_50N", {"test.type": "compressive", "bead.cone_angle_deg": 90, "test.pretension_N": 50,
+                             "test.max_displacement_mm": 0.5}),
 ]
 DEFAULT_SEARCHED = 4
 DEFAULTS = {"test.type": "bending", "bead.cone_angle_deg": 40, "test.pretension_N": 50}
