@@ -442,7 +442,8 @@ class BeamTest:
 
     # ------------------------------------------------------ pretension
     def pretension(self) -> None:
-        """Pull the anchor (-x) until the base tension reaches the target, then hold."""
+        """Thread the string at the target tension (_thread_at_tension), pull the anchor (-x) until the base
+        tension has held at the target, then hold."""
         target = self.si.pretension
         nw = newton()
         nw.damping = 0.3                    # the pull is not part of the measured cycle
