@@ -47,7 +47,11 @@ def test_sinking_beads_stop_the_run_without_a_curve(cli, tmp_path):
     res, out = run(cli, tmp_path, "bead.youngs_modulus_GPa=0.001", "test.max_displacement_mm=1")
     assert res.returncode == 3
     rec = json.loads((out / "run.json").read_text())
-    assert rec["status"] == "failed" and "overlaps its facet" in rec["failure"] and "probe of joint" in rec["failure"]
+    # the string is threaded at its tension at once (BeamTest._thread_at_tension): the soft beads are struck and
+    # one flies off before any sinks far, so the run stops on the speed check; with the tension pulled on slowly
+    # (model version 10) it stopped on the overlap check.  Either way: failed, with its reason, and no curve.
+    assert rec["status"] == "failed" and (("overlaps its facet" in rec["failure"] and "probe of joint" in rec["failure"])
+                                          or "a bead moves at" in rec["failure"]), rec["failure"]
     assert not (out / "curve.csv").exists()
     # the failed state is kept for diagnosis, and the half-space check reads it
     contacts = pd.read_csv(out / "contacts_at_failure.csv")

@@ -507,7 +507,10 @@ class BeamTest:
             total += axial if self.gravity_axis == 0 else rotation * (tip_x - (j + 1) * L)
         return total
 
-    THREADING_STEPS = 20      # the threaded strain comes on in this many increments, a pull chunk apart
+    # the threaded strain comes on in this many increments, a pull chunk apart.  One: in 20, the fast 10 N beam's
+    # books drifted 10.0 % at 19.91 mm (the seating history moves the cycle: the 40 deg default E_app 370.5 MPa
+    # in 20 against 361.5 at once), at once it runs through (-0.01 %), as every case of run_all.sh --quick does
+    THREADING_STEPS = 1
 
     def _thread_at_tension(self, tension: float, chunk: int) -> float:
         """Give every string element the strain of ``tension`` (the law's) where it was built, as if the
@@ -519,7 +522,8 @@ class BeamTest:
         The element's force is kn (un - unp) (YADE's CohFrictPhys; negative in tension): the linear law's
         offset unp moves by the stretch; a law of string_elements.py moves its stress-free reference.
         The strain comes on in THREADING_STEPS increments, ``chunk`` steps apart, with the overlap checks
-        after each (all at once, 50 N struck 0.001 GPa beads so hard that one flew off at 2.1 m/s)."""
+        after each (at once, 50 N strikes beads 500 times softer than the resin so hard that one flies off at
+        2.1 m/s, and the run stops on the speed check)."""
         if self.string is not None:
             law = self.string.law
         else:       # YADE's own linear law: a hysteretic string of zero loss on it is the linear model to the bit
