@@ -463,9 +463,9 @@ def to_toml(cfg: dict) -> str:
 # 11: the bore guide rings 1.0 mm inside each bore end, the string's nodes 0.5 mm (ccpj/contact_layout.py
 #    GUIDE_INSET, STRING_NODE_INSET; until 10 both 0.5 mm), and the string threaded at its pretension before the
 #    pull tops it up (yade_scripts/protocol.py BeamTest._thread_at_tension): a guide no longer sits on a kink
-#    of the string; its strain comes on in 20 increments.  The Ogden 40 deg cycle (drift guard at 17.6 mm until
-#    10) and the 10 N one (15.1 mm) run through with closed books (fast: -0.00 %); the default 40 deg beam at 50 N:
-#    E_app 372.1 -> 370.5 MPa, eta 0.099 -> 0.095 (docs/results.md).
+#    of the string.  The Ogden 40 deg cycle (drift guard at 17.6 mm until 10) and the 10 N one (15.1 mm) run
+#    through with closed books (fast: -0.00 %); the default 40 deg beam at 50 N: E_app 372.1 -> 361.5 MPa, eta
+#    0.099 -> 0.096 (docs/results.md).
 MODEL_VERSION = 11
 
 
