@@ -456,15 +456,10 @@ class BeamTest:
         t0 = O.time
         threaded_mm = self._thread_at_tension(target, chunk) * 1e3 if target > 0 else 0.0
         if target > 0:
-            held = 0
             while True:
                 T = self.mon.tension_base()
                 err = target - T
-                # held for five chunks in a row: the threaded tension seats the beads at once, and a beam still
-                # moving when the pull stops would settle below the target (the hysteretic string's stuck
-                # sliders took 0.9 % off it)
-                held = held + 1 if abs(err) < 0.002 * target else 0
-                if held >= 5:
+                if abs(err) < 0.002 * target:
                     break
                 # proportional approach: the last 20 % of the force slows the pull
                 anchor.state.vel = V3(-v_max * float(np.clip(err / (0.2 * target), -1, 1)), 0, 0)
@@ -541,8 +536,10 @@ class BeamTest:
                     self.string.un0[j] += add
             if self.string is not None:
                 self.string.update()
-            self._run(chunk)
-            self.mon.check_overlap(self.mon.contacts(), f"threading the string at {tension * (step + 1) / self.THREADING_STEPS:.2f} N")
+            if step + 1 < self.THREADING_STEPS:       # the last increment's steps are the pull's
+                self._run(chunk)
+                self.mon.check_overlap(self.mon.contacts(),
+                                       f"threading the string at {tension * (step + 1) / self.THREADING_STEPS:.2f} N")
         return eps * sum(rests)
 
     def settle(self, max_time: float = 0.3) -> None:
