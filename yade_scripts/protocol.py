@@ -454,7 +454,7 @@ class BeamTest:
         v_max = self.si.pretension_speed
         chunk = max(1, int(2e-4 / O.dt))
         t0 = O.time
-        threaded_mm = self._thread_at_tension(target, chunk) * 1e3 if target > 0 else 0.0
+        threaded_mm = self._thread_at_tension(target) * 1e3 if target > 0 else 0.0
         if target > 0:
             while True:
                 T = self.mon.tension_base()
@@ -502,12 +502,7 @@ class BeamTest:
             total += axial if self.gravity_axis == 0 else rotation * (tip_x - (j + 1) * L)
         return total
 
-    # the threaded strain comes on in this many increments, a pull chunk apart.  One: in 20, the fast 10 N beam's
-    # books drifted 10.0 % at 19.91 mm (the seating history moves the cycle: the 40 deg default E_app 370.5 MPa
-    # in 20 against 361.5 at once), at once it runs through (-0.01 %), as every case of run_all.sh --quick does
-    THREADING_STEPS = 1
-
-    def _thread_at_tension(self, tension: float, chunk: int) -> float:
+    def _thread_at_tension(self, tension: float) -> float:
         """Give every string element the strain of ``tension`` (the law's) where it was built, as if the
         cord had been threaded through the held beads at that tension; returns the stretch it stands for
         (m).  Pulling it there instead slides the string 9 mm (linear law) to 21 mm (Ogden) through the
@@ -516,31 +511,27 @@ class BeamTest:
         the nodes stay 0.5 mm from the rings; the pull that follows only makes up the beads' seating.
         The element's force is kn (un - unp) (YADE's CohFrictPhys; negative in tension): the linear law's
         offset unp moves by the stretch; a law of string_elements.py moves its stress-free reference.
-        The strain comes on in THREADING_STEPS increments, ``chunk`` steps apart, with the overlap checks
-        after each (at once, 50 N strikes beads 500 times softer than the resin so hard that one flies off at
-        2.1 m/s, and the run stops on the speed check)."""
+        All at once: in 20 increments a pull chunk apart, the fast 10 N beam's books drifted 10.0 % at
+        19.91 mm (the seating history moves the cycle: the default 40 deg E_app 370.5 MPa that way against
+        361.5 at once); at once, 50 N strikes beads 500 times softer than the resin so hard that one flies
+        off at 2.1 m/s, and the run stops on the speed check."""
         if self.string is not None:
             law = self.string.law
         else:       # YADE's own linear law: a hysteretic string of zero loss on it is the linear model to the bit
             law = axial_law(self.cfg["string"])
             law = getattr(law, "elastic", law)
         eps = float(law.strain_at_tension(tension))
-        pairs = self.beam.segment_pairs()
-        rests = [(O.bodies[a].state.pos - O.bodies[b].state.pos).norm() for a, b in pairs]
-        for step in range(self.THREADING_STEPS):
-            for j, ((a, b), rest) in enumerate(zip(pairs, rests)):
-                add = eps * rest / self.THREADING_STEPS
-                if self.string is None:
-                    O.interactions[a, b].phys.unp += add
-                else:
-                    self.string.un0[j] += add
-            if self.string is not None:
-                self.string.update()
-            if step + 1 < self.THREADING_STEPS:       # the last increment's steps are the pull's
-                self._run(chunk)
-                self.mon.check_overlap(self.mon.contacts(),
-                                       f"threading the string at {tension * (step + 1) / self.THREADING_STEPS:.2f} N")
-        return eps * sum(rests)
+        stretch = 0.0
+        for j, (a, b) in enumerate(self.beam.segment_pairs()):
+            rest = (O.bodies[a].state.pos - O.bodies[b].state.pos).norm()
+            stretch += eps * rest
+            if self.string is None:
+                O.interactions[a, b].phys.unp += eps * rest
+            else:
+                self.string.un0[j] += eps * rest
+        if self.string is not None:
+            self.string.update()
+        return stretch
 
     def settle(self, max_time: float = 0.3) -> None:
         """Damped rest under gravity and the held string; then the stability checks."""
@@ -558,12 +549,13 @@ class BeamTest:
         self.timestep.update(allow_raise=True)      # the jammed beam's own contacts set the step from here
         c = self.mon.contacts()
         sag = self.tip_rest - self.mon.tip_height(self.gravity_axis)      # along gravity: bending z, axial x
-        sag_limit = MAX_TIP_SAG + self.misalignment_sag()
+        gap_sag = self.misalignment_sag()
+        sag_limit = MAX_TIP_SAG + gap_sag
         tb, tt = self.mon.tension_base(), self.mon.tension_tip()
         mismatch = abs(tt - tb) / max(tb, 1e-9) if tb > 0 else 0.0
         self.checks["at_rest"] = {
             "tip_sag_mm": sag * 1e3, "tip_sag_limit_mm": sag_limit * 1e3,
-            "tip_sag_from_seating_gaps_mm": self.misalignment_sag() * 1e3,
+            "tip_sag_from_seating_gaps_mm": gap_sag * 1e3,
             "tension_base_N": tb, "tension_tip_N": tt, "tension_mismatch": mismatch,
             "tension_mismatch_limit": MAX_TENSION_MISMATCH,
             "max_probe_overlap_mm": c["max_pen"] * 1e3, "kinetic_energy_J": self.mon.kinetic_energy(),
@@ -572,7 +564,7 @@ class BeamTest:
         acc = self.mon.check_overlap(c, "after pretension")
         self.checks["at_rest"].update({k: acc[k] for k in ("max_overlap_to_half_space", "max_overlap_to_probe_radius")})
         if sag > sag_limit:
-            gaps = (f" + {self.misalignment_sag() * 1e3:.3f} mm its seating gaps allow" if self.beam.seating_gaps_mm else "")
+            gaps = f" + {gap_sag * 1e3:.3f} mm its seating gaps allow" if self.beam.seating_gaps_mm else ""
             raise ShapeNotHeld(f"after pretension the tip sinks {sag * 1e3:.3f} mm under self-weight "
                                f"(> {MAX_TIP_SAG * 1e3} mm{gaps}): the beam does not hold its shape")
         if self.si.pretension > 0 and mismatch > MAX_TENSION_MISMATCH:
