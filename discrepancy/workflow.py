@@ -93,34 +93,21 @@ def surrogate_best(effect, evaluated: list, measured: dict) -> float:
     return _surrogate(effect, evaluated, measured)[0]
 
 
-def _surrogate(effect, evaluated: list, measured: dict) -> tuple[float, float]:
-    """The key's value with the least chi^2 on the surrogate through the evaluated runs.
-
-    ``evaluated``: [(value, {condition: features or None})].  Each feature of
-    each condition is interpolated in the key (log of it for a modulus) by a
-    shape-preserving cubic (PCHIP) through the runs that have it: a response
-    with a knee (a joint that starts to slide) is followed without the
-    overshoot of a global polynomial."""
-    from scipy.interpolate import PchipInterpolator
-    ok = sorted(((v, f) for v, f in evaluated if all(x is not None for x in f.values())), key=lambda t: t[0])
+def _dense_values(effect) -> np.ndarray:
+    """The DENSE values of the key the surrogate is read at (log-spaced for a modulus)."""
     lo, hi = effect.bounds
-    dense_v = np.geomspace(lo, hi, DENSE) if effect.log_scale else np.linspace(lo, hi, DENSE)
-    if len(ok) < 2:
+    return np.geomspace(lo, hi, DENSE) if effect.log_scale else np.linspace(lo, hi, DENSE)
+
+
+def _surrogate(effect, evaluated: list, measured: dict) -> tuple[float, float]:
+    """The key's value with the least chi^2 on the surrogate through the evaluated runs (chi2_profile),
+    and that chi^2; (nan, inf) when fewer than two runs gave features."""
+    prof = chi2_profile(effect, evaluated, measured)
+    if prof is None:
         return float("nan"), float("inf")
-    us = np.array([_u(effect, v) for v, _ in ok])
-    dense_u = np.array([_u(effect, v) for v in dense_v])
-    total = np.zeros(DENSE)
-    for cname in ok[0][1]:
-        for name in measured[cname]:
-            ys = [f[cname].get(name) for _, f in ok]
-            if any(y is None for y in ys) or len(set(us)) < len(us):
-                continue
-            pred = PchipInterpolator(us, ys)(dense_u)
-            value, sigma_m = measured[cname][name]
-            sigma = np.hypot(sigma_m, MODEL_RELATIVE * np.abs(pred))       # features.compare's sigma
-            total += FEATURES[name].weight * ((pred - value) / sigma) ** 2
+    v, total = prof
     j = int(np.argmin(total))
-    return float(f"{dense_v[j]:.4g}"), float(total[j])
+    return float(f"{v[j]:.4g}"), float(total[j])
 
 
 LR_DRAWS = 400         # noise draws of the model as it stands, for the null distribution of the gap test
@@ -132,15 +119,18 @@ def _prediction_table(effect, evaluated: list, measured: dict):
     runs all have, columns the surrogate's DENSE points and the runs themselves.  Returns (keys,
     predictions, sigmas, weights) or None when fewer than two runs gave features.  The sigma of each
     entry is features.compare's (the measured sigma and the model's reproducibility in quadrature):
-    what chi^2 would divide by, whatever the measured value."""
+    what chi^2 would divide by, whatever the measured value.
+
+    ``evaluated``: [(value, {condition: features or None})].  Each feature of each condition is
+    interpolated in the key (log of it for a modulus) by a shape-preserving cubic (PCHIP) through the
+    runs that have it: a response with a knee (a joint that starts to slide) is followed without the
+    overshoot of a global polynomial.  Two runs at one value leave the dense points nan."""
     from scipy.interpolate import PchipInterpolator
     ok = sorted(((v, f) for v, f in evaluated if all(x is not None for x in f.values())), key=lambda t: t[0])
     if len(ok) < 2:
         return None
     us = np.array([_u(effect, v) for v, _ in ok])
-    lo, hi = effect.bounds
-    dense_v = np.geomspace(lo, hi, DENSE) if effect.log_scale else np.linspace(lo, hi, DENSE)
-    dense_u = np.array([_u(effect, v) for v in dense_v])
+    dense_u = np.array([_u(effect, v) for v in _dense_values(effect)])
     keys, rows, sig, w = [], [], [], []
     for cname in ok[0][1]:
         for name, (_, sigma_m) in measured[cname].items():
@@ -157,16 +147,15 @@ def _prediction_table(effect, evaluated: list, measured: dict):
 
 
 def chi2_profile(effect, evaluated: list, measured: dict) -> tuple[np.ndarray, np.ndarray] | None:
-    """The surrogate's chi^2 along the candidate's key: (values, chi^2) at the DENSE points."""
+    """The surrogate's chi^2 along the candidate's key: (values, chi^2) at the DENSE points; a feature
+    with no surrogate (nan) counts nothing."""
     table = _prediction_table(effect, evaluated, measured)
     if table is None:
         return None
     keys, pred, sig, w = table
     m = np.array([measured[c][name][0] for c, name in keys])
-    total = (w[:, None] * ((pred[:, :DENSE] - m[:, None]) / sig[:, :DENSE]) ** 2).sum(axis=0)
-    lo, hi = effect.bounds
-    dense_v = np.geomspace(lo, hi, DENSE) if effect.log_scale else np.linspace(lo, hi, DENSE)
-    return dense_v, total
+    total = np.nansum(w[:, None] * ((pred[:, :DENSE] - m[:, None]) / sig[:, :DENSE]) ** 2, axis=0)
+    return _dense_values(effect), total
 
 
 def interval(effect, evaluated: list, measured: dict, value: float, level: float = 1 - ALPHA) -> dict | None:
@@ -242,7 +231,7 @@ def not_excluded(effects, evaluated: dict, base: dict, reference: dict, measured
         sigma = np.hypot(sm[:, None], MODEL_RELATIVE * np.abs(moved))
         total = (w[keep][:, None] * ((moved - m[:, None]) / sigma) ** 2).sum(axis=0)
         lo, hi = e.bounds
-        v = np.geomspace(lo, hi, DENSE) if e.log_scale else np.linspace(lo, hi, DENSE)
+        v = _dense_values(e)
         ok = total <= total.min() + delta
         span = _u(e, hi) - _u(e, lo)
         reach = np.abs(np.array([_u(e, x) for x in v]) - _u(e, offs[e.name])) / span
@@ -498,8 +487,8 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
     ranking = _ranked([{"name": "no effect", "parameters": {}, "chi2": s0, "gap_norm": gap_norm(gaps_before),
                         "runs": len(conditions), "p_value": p_before}], ranking1, 1, n)
     best_chi2 = min((r["chi2"] for r in ranking1 if math.isfinite(r["chi2"])), default=s0)
-    lr = leading_effect_test(effects, evaluated, {c.name: f for c, f in zip(conditions, base)}, measured, s0,
-                             best_chi2)
+    base_by_cond = {c.name: f for c, f in zip(conditions, base)}
+    lr = leading_effect_test(effects, evaluated, base_by_cond, measured, s0, best_chi2)
     result = {"measured": measured, "gap_before": gaps_before, "gap_norm_before": gap_norm(gaps_before),
               "p_value_before": p_before, "gap_test": {"omnibus_chi2_p": p_before, "leading_effect": lr,
                                                        "alpha_each": ALPHA},
@@ -571,8 +560,8 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
     offs = {e.name: e.off_value(model.config(conditions[0])) for e in effects}
     by_key = {e.key: e for e in effects}
     fixed = [o for key, p in parameters.items() if key in by_key for o in by_key[key].overrides(p["value"])]
-    listed = not_excluded([e for e in effects if e.name not in named], evaluated,
-                          {c.name: f for c, f in zip(conditions, base)}, reference, measured, offs)
+    listed = not_excluded([e for e in effects if e.name not in named], evaluated, base_by_cond, reference,
+                          measured, offs)
     extra_runs = check_not_excluded(listed, effects, conditions, model, measured, fixed)
     extra_runs += sum(len(p.get("check_runs", {})) * len(conditions) for p in parameters.values())
     result["not_excluded"] = listed
