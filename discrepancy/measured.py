@@ -12,6 +12,7 @@ schema does not know, a quantity no feature is named after.
 """
 from __future__ import annotations
 
+import json
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -39,6 +40,17 @@ class Condition:
 
     def overrides(self) -> list[str]:
         return [f"{k}={_toml_text(v)}" for k, v in self.settings.items()]
+
+
+def conditions_toml(settings: dict) -> str:
+    """A condition folder's conditions.toml from its flat keys (the values typed by the schema): what
+    read_condition reads back, and what the synthetic folders and the next test write."""
+    sections: dict = {}
+    for k, v in settings.items():
+        s, n = k.split(".", 1)
+        p = C.PARAMS[k]
+        sections.setdefault(s, []).append(f"{n} = {json.dumps(p.kind(v) if p.kind is not bool else str(v).lower() == 'true')}")
+    return "\n".join(f"[{s}]\n" + "\n".join(lines) + "\n" for s, lines in sections.items())
 
 
 def _toml_text(v) -> str:

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from discrepancy.features import DEFAULT_RELATIVE, FEATURES, MODEL_RELATIVE
-from discrepancy.measured import Condition
+from discrepancy.measured import Condition, conditions_toml
 
 # the conditions searched, in this order (the first N that the measured set does not hold): the seed's rigs
 # at the tensions and angles its figures use (Figs. S3-S5, S38, Text S2); the axial tests at the seed's own
@@ -76,16 +76,6 @@ def separation(named: dict, alternative: dict, noise: dict) -> float:
         sigma = math.hypot(max(noise.get(name, DEFAULT_RELATIVE) * abs(f), feat.floor), MODEL_RELATIVE * abs(f))
         s += feat.weight * ((alternative[name] - f) / sigma) ** 2
     return s
-
-
-def conditions_toml(settings: dict) -> str:
-    """A conditions.toml for the lab's folder: the condition's keys by section."""
-    sections: dict[str, list[str]] = {}
-    for key, value in settings.items():
-        sec, name = key.split(".", 1)
-        text = f'"{value}"' if isinstance(value, str) else str(value).lower() if isinstance(value, bool) else str(value)
-        sections.setdefault(sec, []).append(f"{name} = {text}")
-    return "".join(f"[{sec}]\n" + "\n".join(lines) + "\n" for sec, lines in sections.items())
 
 
 def search(conditions, model, measured: dict, fixed: list[str], listed: list, effects, n: int = DEFAULT_SEARCHED,

@@ -17,7 +17,6 @@ lab would hand over.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -67,7 +66,7 @@ def noisy_repeat(curve: pd.DataFrame, rng, noise: float) -> pd.DataFrame:
 
 def make(out: Path, conditions: list[tuple[str, list[str]]], hidden: list[str], base: Path | None,
          repeats: int = 3, noise: float = 0.05, seed: int = 1, cache: Path | None = None, client=None) -> Path:
-    from discrepancy.measured import Condition
+    from discrepancy.measured import Condition, conditions_toml
     from discrepancy.model import Model
     from sweep.runner import dask_client, print_flush
     if client is None:
@@ -82,20 +81,11 @@ def make(out: Path, conditions: list[tuple[str, list[str]]], hidden: list[str], 
         if not (folder / "curve.csv").is_file():
             raise SimulationError(f"the model with {hidden} failed for condition {c.name}: see {folder}")
         curve = pd.read_csv(folder / "curve.csv")
-        write_text(out / c.name / "conditions.toml", _toml(c.settings))
+        write_text(out / c.name / "conditions.toml", conditions_toml(c.settings))
         for r in range(repeats):
             write_csv(out / c.name / f"repeat{r + 1}.csv", noisy_repeat(curve, rng, noise))
     write_json(out.parent / f"{out.name}.hidden.json", {"hidden": hidden, "noise": noise, "repeats": repeats, "seed": seed})
     return out
-
-
-def _toml(settings: dict) -> str:
-    sections: dict = {}
-    for k, v in settings.items():
-        s, n = k.split(".", 1)
-        p = C.PARAMS[k]
-        sections.setdefault(s, []).append(f"{n} = {json.dumps(p.kind(v) if p.kind is not bool else str(v).lower() == 'true')}")
-    return "\n".join(f"[{s}]\n" + "\n".join(lines) + "\n" for s, lines in sections.items())
 
 
 def main(argv=None) -> int:
