@@ -32,6 +32,9 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import os
+import subprocess
+import sys
 from functools import lru_cache
 from pathlib import Path
 
@@ -39,7 +42,9 @@ import numpy as np
 
 from ccpj.errors import ConfigError, fmt_number as _fmt
 
-FE_RESULTS = Path(__file__).resolve().parents[1] / "fe_reference" / "single_bead" / "results.json"
+ROOT = Path(__file__).resolve().parents[1]
+FE_RESULTS = ROOT / "fe_reference" / "single_bead" / "results.json"
+FE_SCRIPT = ROOT / "fe_reference" / "single_bead" / "bead_fe.py"
 # m: the smallest edge-ring probe of a compliant bead.  A probe's radius is geometry only (its stiffness is set
 # per probe; a larger sphere seated on the same corner touches at the same point), and the acceptance stops a
 # run when a probe sinks by half its radius: with the body in series the rim ring gives more (the fast 40 deg
@@ -47,43 +52,110 @@ FE_RESULTS = Path(__file__).resolve().parents[1] / "fe_reference" / "single_bead
 # probes gave the same fast 40 deg cycle as with 0.3 mm ones (E_app 383.3 against 383.1 MPa, F(20 mm) 5.00
 # against 4.99 N, loss factor 0.097 both; issue 30).
 COMPLIANT_EDGE_PROBE_RADIUS = 1.0e-3
-# the FE's bead: Table S1's geometry and Poisson ratio (the flexibility scales as 1/E exactly)
+# the stored FE's bead: Table S1's geometry and Poisson ratio (the flexibility scales as 1/E exactly), at cone
+# angles 30-90 deg in 10 deg steps; any other bead is solved by the same script when it is first asked for
 FE_GEOMETRY_MM = {"bead.length_mm": 15.0, "bead.outer_diameter_mm": 15.0, "bead.inner_diameter_mm": 0.78}
 FE_POISSON = 0.4
+# the on-demand FE: the stored table's mesh size (1.0 mm: about 2 min a bead on one core; 1.5 mm gave 2.2 and
+# 2.6 % more compliance at 40 deg), cached per bead in CCPJ_CACHE_DIR (default ~/.cache/ccpj)
+ON_DEMAND_MESH_MM = 1.0
+ON_DEMAND_TIMEOUT_S = 1800.0
+FE_PYTHON = "/usr/bin/python3.11"       # Debian's, with python3-gmsh (install_deps.sh)
 
 
-@lru_cache(maxsize=1)
+@lru_cache(maxsize=None)
 def _fe_table(path: str = str(FE_RESULTS)) -> dict:
     p = Path(path)
     if not p.is_file():
         raise ConfigError(f"bead.body_flexibility > 0: the single-bead FE results {p} are missing; run "
-                          f"/usr/bin/python3.11 fe_reference/single_bead/bead_fe.py")
+                          f"{FE_PYTHON} {FE_SCRIPT.relative_to(ROOT)}")
     return json.loads(p.read_text())
 
 
-def fe_flexibility(geom, E: float, nu: float) -> tuple[float, float]:
-    """(c_ax m/N, c_rot rad/(N m)) of one bead body at this geometry and resin, from the stored FE:
-    linear in the cone angle between the stored angles, times E_FE / E."""
-    for key, mm in FE_GEOMETRY_MM.items():
-        have = {"bead.length_mm": geom.length, "bead.outer_diameter_mm": 2 * geom.outer_radius,
-                "bead.inner_diameter_mm": 2 * geom.inner_radius}[key] * 1e3
-        if abs(have - mm) > 1e-6:
-            raise ConfigError(f"{key} = {_fmt(have)}: with bead.body_flexibility > 0 it must be {mm:g} mm (Table S1), "
-                              f"the only bead the single-bead FE (fe_reference/single_bead) is stored for")
-    if abs(nu - FE_POISSON) > 1e-9:
-        raise ConfigError(f"bead.poisson_ratio = {_fmt(nu)}: with bead.body_flexibility > 0 it must be "
-                          f"{FE_POISSON:g} (Table S1), the resin the single-bead FE is stored for")
-    table = _fe_table()
-    by = sorted((float(a), v) for a, v in table["by_angle"].items())
-    angles = [a for a, _ in by]
+def _dims_mm(geom) -> dict:
+    return {"bead.length_mm": geom.length * 1e3, "bead.outer_diameter_mm": 2 * geom.outer_radius * 1e3,
+            "bead.inner_diameter_mm": 2 * geom.inner_radius * 1e3}
+
+
+def _is_stored_bead(geom, nu: float, table: dict) -> bool:
+    angles = [float(a) for a in table["by_angle"]]
     deg = math.degrees(geom.cone_angle)
-    if not angles[0] - 1e-9 <= deg <= angles[-1] + 1e-9:
-        raise ConfigError(f"bead.cone_angle_deg = {_fmt(deg)}: with bead.body_flexibility > 0 it must be in "
-                          f"[{angles[0]:g}, {angles[-1]:g}] deg, the angles the single-bead FE is stored for")
-    scale = table["youngs_modulus_Pa"] / E
-    c_ax = float(np.interp(deg, angles, [v["axial_m_per_N"] for _, v in by])) * scale
-    c_rot = float(np.interp(deg, angles, [v["rotation_per_moment_rad_per_Nm"] for _, v in by])) * scale
-    return c_ax, c_rot
+    return (all(abs(_dims_mm(geom)[k] - mm) <= 1e-6 for k, mm in FE_GEOMETRY_MM.items())
+            and abs(nu - FE_POISSON) <= 1e-9 and min(angles) - 1e-9 <= deg <= max(angles) + 1e-9)
+
+
+SHIPPED_BEADS = ROOT / "fe_reference" / "single_bead" / "beads"    # the sweep tables' other beads, solved and kept
+
+
+def cache_dir() -> Path:
+    return Path(os.environ.get("CCPJ_CACHE_DIR", Path.home() / ".cache" / "ccpj")) / "bead_fe"
+
+
+def bead_file_name(geom, nu: float) -> str:
+    """The file name of one bead's own FE result (any E: the flexibility scales as 1/E)."""
+    d = _dims_mm(geom)
+    return (f"L{d['bead.length_mm']:.6g}_Do{d['bead.outer_diameter_mm']:.6g}_Di{d['bead.inner_diameter_mm']:.6g}"
+            f"_a{math.degrees(geom.cone_angle):.6g}_nu{nu:.6g}_h{ON_DEMAND_MESH_MM:g}.json")
+
+
+def on_demand_path(geom, nu: float) -> Path:
+    """Where this bead's own FE result is: shipped with the repository, else in the user's cache (where a new
+    one is written)."""
+    name = bead_file_name(geom, nu)
+    shipped = SHIPPED_BEADS / name
+    return shipped if shipped.is_file() else cache_dir() / name
+
+
+def _solve_on_demand(geom, nu: float) -> dict:
+    """Run fe_reference/single_bead/bead_fe.py on this one bead (sharp edges, as the stored table) and cache it;
+    a run that cannot is a ConfigError that says what to do."""
+    path = on_demand_path(geom, nu)
+    if path.is_file():
+        return json.loads(path.read_text())
+    d = _dims_mm(geom)
+    deg = math.degrees(geom.cone_angle)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.stem}.{os.getpid()}.json")
+    cmd = [FE_PYTHON, str(FE_SCRIPT), "--angles", f"{deg:.12g}", "--poisson-ratio", f"{nu:.12g}",
+           "--length-mm", f"{d['bead.length_mm']:.12g}", "--outer-diameter-mm",
+           f"{d['bead.outer_diameter_mm']:.12g}", "--inner-diameter-mm", f"{d['bead.inner_diameter_mm']:.12g}",
+           "--mesh-size-mm", f"{ON_DEMAND_MESH_MM:g}", "--out", str(tmp)]
+    print(f"bead.body_flexibility: this bead (L {d['bead.length_mm']:g} mm, Do {d['bead.outer_diameter_mm']:g} mm, "
+          f"Di {d['bead.inner_diameter_mm']:g} mm, {deg:g} deg, nu {nu:g}) is not in the stored FE table; solving "
+          f"it once with CalculiX (about 2 min), cached as {path}", file=sys.stderr, flush=True)
+    try:
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=ON_DEMAND_TIMEOUT_S,
+                              env=dict(os.environ, OMP_NUM_THREADS="1"))
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        raise ConfigError(f"bead.body_flexibility > 0: the single-bead FE of this bead could not run ({exc}); "
+                          f"run ./install_deps.sh, or set bead.body_flexibility = 0 for rigid beads") from None
+    if proc.returncode != 0 or not tmp.is_file():
+        tmp.unlink(missing_ok=True)
+        why = (proc.stderr.strip() or proc.stdout.strip()).splitlines()[-1:] or ["no output"]
+        raise ConfigError(f"bead.body_flexibility > 0: the single-bead FE of this bead failed ({why[0]}); "
+                          f"set bead.body_flexibility = 0 for rigid beads")
+    os.replace(tmp, path)            # whole or absent: two workers solving the same bead both write it whole
+    return json.loads(path.read_text())
+
+
+def fe_flexibility(geom, E: float, nu: float) -> tuple[float, float]:
+    """(c_ax m/N, c_rot rad/(N m)) of one bead body at this geometry and resin: from the stored FE (Table S1's
+    bead, linear in the cone angle between its 10 deg steps), or, for any other bead, from its own FE solved on
+    first use (_solve_on_demand); times E_FE / E."""
+    table = _fe_table()
+    if _is_stored_bead(geom, nu, table):
+        by = sorted((float(a), v) for a, v in table["by_angle"].items())
+        angles = [a for a, _ in by]
+        deg = math.degrees(geom.cone_angle)
+        c_ax = float(np.interp(deg, angles, [v["axial_m_per_N"] for _, v in by]))
+        c_rot = float(np.interp(deg, angles, [v["rotation_per_moment_rad_per_Nm"] for _, v in by]))
+        E_fe = table["youngs_modulus_Pa"]
+    else:
+        own = _solve_on_demand(geom, nu)
+        (entry,) = own["by_angle"].values()
+        c_ax, c_rot, E_fe = entry["axial_m_per_N"], entry["rotation_per_moment_rad_per_Nm"], own["youngs_modulus_Pa"]
+    scale = E_fe / E
+    return c_ax * scale, c_rot * scale
 
 
 def check_body(cfg: dict) -> None:

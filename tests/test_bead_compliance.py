@@ -54,20 +54,48 @@ def test_the_flexibility_scales_as_one_over_the_modulus_and_interpolates_in_angl
     assert a45 == pytest.approx(0.5 * (a + a50))
 
 
-@pytest.mark.parametrize("geom, nu, key", [(BeadGeometry.from_mm(20, 15, 0.78, 40), NU, "bead.length_mm"),
-                                           (BeadGeometry.from_mm(15, 15, 0.78, 40), 0.3, "bead.poisson_ratio"),
-                                           (BeadGeometry.from_mm(15, 15, 0.78, 28), NU, "bead.cone_angle_deg")])
-def test_a_bead_the_fe_has_not_seen_is_refused_naming_the_key(geom, nu, key):
-    with pytest.raises(ConfigError, match=key):
-        BC.fe_flexibility(geom, E, nu)
+def _fake_result(path, axial, rotation, E=E):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps({"youngs_modulus_Pa": E, "by_angle": {"40": {
+        "axial_m_per_N": axial, "rotation_per_moment_rad_per_Nm": rotation}}}))
 
 
-def test_a_compliant_run_on_an_unseen_bead_is_refused_before_anything_is_written(cli, tmp_path):
-    out = tmp_path / "r"
-    res = cli("yade_scripts/run_test.py", "--test", "bending", "--out", out, "--set", "bead.body_flexibility=1",
-              "--set", "bead.length_mm=20", "--set", "string.length_mm=400")
-    assert res.returncode == 2 and "bead.length_mm" in res.stderr, res.stderr[-500:]
-    assert not (out / "run.json").exists() and not (out / "config.toml").exists()
+@pytest.mark.parametrize("geom, nu", [(BeadGeometry.from_mm(20, 15, 0.78, 40), NU),
+                                      (BeadGeometry.from_mm(15, 15, 0.78, 40), 0.3),
+                                      (BeadGeometry.from_mm(15, 15, 0.78, 28), NU)])
+def test_a_bead_the_stored_table_lacks_is_read_from_its_own_fe_result(geom, nu, tmp_path, monkeypatch):
+    monkeypatch.setenv("CCPJ_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(BC, "SHIPPED_BEADS", tmp_path / "none")
+    path = BC.on_demand_path(geom, nu)
+    assert path.parent == tmp_path / "bead_fe"
+    _fake_result(path, 3.0e-7, 2.0e-2)
+    assert BC.fe_flexibility(geom, 2 * E, nu) == pytest.approx((1.5e-7, 1.0e-2))
+    stored = BeadGeometry.from_mm(15, 15, 0.78, 40)     # Table S1's bead is never looked up in the cache
+    assert BC.fe_flexibility(stored, E, NU)[0] == pytest.approx(table()["by_angle"]["40"]["axial_m_per_N"])
+
+
+def test_the_shipped_beads_are_the_sweep_tables_and_are_found_first(tmp_path, monkeypatch):
+    shipped = sorted(p.name for p in BC.SHIPPED_BEADS.glob("*.json"))
+    # Fig. S36's bead lengths other than Table S1's 15 mm (sweep/tables/fig_s36_bead_length_a40.csv)
+    assert shipped == sorted(BC.bead_file_name(BeadGeometry.from_mm(L, 15, 0.78, 40), NU) for L in (10, 18.75, 25, 50))
+    monkeypatch.setenv("CCPJ_CACHE_DIR", str(tmp_path))
+    g25 = BeadGeometry.from_mm(25, 15, 0.78, 40)
+    _fake_result(tmp_path / "bead_fe" / BC.bead_file_name(g25, NU), 1.0, 1.0)     # a cache that disagrees
+    c_ax, c_rot = BC.fe_flexibility(g25, E, NU)
+    own = json.loads((BC.SHIPPED_BEADS / BC.bead_file_name(g25, NU)).read_text())["by_angle"]["40"]
+    assert c_ax == pytest.approx(own["axial_m_per_N"]) and c_rot == pytest.approx(own["rotation_per_moment_rad_per_Nm"])
+    # a longer bead is more flexible, nearly as a rod's L (the 15 mm bead's cone takes more of its length)
+    c15 = BC.fe_flexibility(BeadGeometry.from_mm(15, 15, 0.78, 40), E, NU)
+    assert 1.0 < c_ax / c15[0] < 25 / 15 * 1.5 and 1.0 < c_rot / c15[1] < 25 / 15 * 1.5
+
+
+def test_a_bead_whose_fe_cannot_run_is_refused_naming_the_key_and_the_way_out(tmp_path, monkeypatch):
+    monkeypatch.setenv("CCPJ_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(BC, "SHIPPED_BEADS", tmp_path / "none")
+    monkeypatch.setattr(BC, "FE_SCRIPT", tmp_path / "no_such_script.py")
+    with pytest.raises(ConfigError, match=r"bead.body_flexibility.*bead.body_flexibility = 0"):
+        BC.fe_flexibility(BeadGeometry.from_mm(21, 15, 0.78, 40), E, NU)
+    assert not any((tmp_path / "bead_fe").glob("*"))          # nothing half-written
 
 
 @pytest.mark.parametrize("angle", [40, 90])

@@ -43,9 +43,11 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parents[1]))
 
 from ccpj.bead_geometry import BeadGeometry  # noqa: E402
+from ccpj.errors import ConfigError  # noqa: E402
 from ccpj.io import write_json  # noqa: E402
 
 RESULTS = HERE / "results.json"
+SWEEP_TABLES = HERE.parents[1] / "sweep" / "tables"
 DEFAULT_MESH_SIZE_MM = 1.0      # characteristic element size; --convergence compares 1.4 / 1.0 / 0.7
 LOAD_CASES = ("axial_force", "moment", "lateral_force")
 
@@ -190,6 +192,42 @@ def bead_flexibility(geom: BeadGeometry, E: float, nu: float, size: float, workd
     return out
 
 
+def solve_sweep_beads(mesh_size_mm: float) -> int:
+    """The beads the shipped sweep tables run that results.json does not hold (Fig. S36's lengths), each solved
+    as ccpj.bead_compliance would on first use and kept in beads/, so that a sweep does not wait for them."""
+    import pandas as pd
+    from ccpj import bead_compliance as BC
+    from ccpj import config as C
+    if abs(mesh_size_mm - BC.ON_DEMAND_MESH_MM) > 1e-12:
+        raise SystemExit(f"--mesh-size-mm = {mesh_size_mm:g}: --sweep-beads solves at the on-demand mesh, "
+                         f"{BC.ON_DEMAND_MESH_MM:g} mm")
+    table = BC._fe_table()
+    beads = {}
+    # the shipped tables are CSV with a column per configuration key (sweep/table.py reads them for the sweeps;
+    # the FE sits below sweep/ and reads only their bead columns)
+    for path in sorted(SWEEP_TABLES.glob("*.csv")):
+        table_rows = pd.read_csv(path, dtype=str)
+        keys = [c for c in table_rows.columns if c in C.PARAMS]
+        for _, row in table_rows.iterrows():
+            cfg = C.load(None, [f"{k}={row[k]}" for k in keys if isinstance(row[k], str)])
+            geom, nu = BeadGeometry.from_config(cfg), cfg["bead"]["poisson_ratio"]
+            if not BC._is_stored_bead(geom, nu, table):
+                beads[BC.bead_file_name(geom, nu)] = (geom, nu)
+    BC.SHIPPED_BEADS.mkdir(exist_ok=True)
+    for name, (geom, nu) in sorted(beads.items()):
+        out = BC.SHIPPED_BEADS / name
+        if out.is_file():
+            print(f"{name}: kept")
+            continue
+        dims = BC._dims_mm(geom)
+        main(["--angles", f"{math.degrees(geom.cone_angle):.12g}", "--poisson-ratio", f"{nu:.12g}",
+              "--length-mm", f"{dims['bead.length_mm']:.12g}",
+              "--outer-diameter-mm", f"{dims['bead.outer_diameter_mm']:.12g}",
+              "--inner-diameter-mm", f"{dims['bead.inner_diameter_mm']:.12g}",
+              "--mesh-size-mm", f"{mesh_size_mm:g}", "--out", str(out)])
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--angles", type=float, nargs="+", default=[40.0, 90.0], help="cone angles, deg")
@@ -197,19 +235,35 @@ def main(argv=None) -> int:
     ap.add_argument("--convergence", action="store_true", help="also at 1.4x and 0.7x the mesh size")
     ap.add_argument("--youngs-modulus-GPa", type=float, default=0.571, help="Table S1")
     ap.add_argument("--poisson-ratio", type=float, default=0.4, help="Table S1")
+    ap.add_argument("--length-mm", type=float, default=15.0, help="bead length L (Table S1)")
+    ap.add_argument("--outer-diameter-mm", type=float, default=15.0, help="outer diameter Do (Table S1)")
+    ap.add_argument("--inner-diameter-mm", type=float, default=0.78, help="bore diameter Di (Table S1)")
     ap.add_argument("--out", type=Path, default=RESULTS)
+    ap.add_argument("--sweep-beads", action="store_true",
+                    help="solve every bead of sweep/tables/ that the stored table lacks into beads/ (one file a bead)")
     args = ap.parse_args(argv)
+    if args.sweep_beads:
+        return solve_sweep_beads(args.mesh_size_mm)
     if not (args.mesh_size_mm > 0):
         raise SystemExit(f"--mesh-size-mm = {args.mesh_size_mm}: must be > 0")
     E, nu = args.youngs_modulus_GPa * 1e9, args.poisson_ratio
     sizes = [args.mesh_size_mm] + ([1.4 * args.mesh_size_mm, 0.7 * args.mesh_size_mm] if args.convergence else [])
+    dims_mm = {"length_mm": args.length_mm, "outer_diameter_mm": args.outer_diameter_mm,
+               "inner_diameter_mm": args.inner_diameter_mm}
+    for key, value in dims_mm.items():
+        if not (value > 0):
+            raise SystemExit(f"--{key.replace('_', '-')} = {value}: must be > 0")
     results = {"what": "flexibility of one bead between rigid bonded seats (female face held, male face on a rigid "
                        "plate, reference point on the axis at x = L); linear elastic, C3D10, CalculiX",
-               "youngs_modulus_Pa": E, "poisson_ratio": nu, "geometry": "Table S1 (L = Do = 15 mm, Di = 0.78 mm), "
-               "sharp edges", "by_angle": {}}
+               "youngs_modulus_Pa": E, "poisson_ratio": nu,
+               "geometry": f"L = {args.length_mm:g} mm, Do = {args.outer_diameter_mm:g} mm, "
+                           f"Di = {args.inner_diameter_mm:g} mm, sharp edges", "geometry_mm": dims_mm, "by_angle": {}}
     with tempfile.TemporaryDirectory(prefix="bead_fe_") as tmp:
         for deg in args.angles:
-            geom = BeadGeometry.from_mm(15.0, 15.0, 0.78, deg)
+            try:
+                geom = BeadGeometry.from_mm(args.length_mm, args.outer_diameter_mm, args.inner_diameter_mm, deg)
+            except ConfigError as exc:      # an impossible bead: BeadGeometry names the parameter
+                raise SystemExit(f"bead_fe.py: {exc}")
             runs = [bead_flexibility(geom, E, nu, s * 1e-3, Path(tmp)) for s in sizes]
             entry = runs[0]
             if len(runs) > 1:
