@@ -50,6 +50,12 @@ add "Table S2: 40 deg, 50 N, bead friction 0.10/0.15/0.20 ($runs/table_s2)" "${e
 add "string laws: Fig. S22 and the laws in the beam ($runs/string_laws)" "${e[4]}" "$PY benchmarks/string_laws.py --resolution $res --runs $runs/string_laws"
 add "rigid-bead model (Text S8) against the 40 deg DEM beam (reports/rigid_cross_check)" "${e[5]}" \
     "$PY theory/cross_check.py --run $runs/bending_a40_50N --out reports/rigid_cross_check"
+rm -f reports/deployment_section.html        # written again below when this job deploys
+if [[ -n "$quick" || -n "$full" ]]; then
+  add "self-deployment at 40 and 90 deg, hanging and lying; bending from the deployed beam ($runs/deployment)" \
+      "$([[ -n "$quick" ]] && echo 600 || echo 5400)" \
+      "$PY benchmarks/deployment.py --resolution $res ${quick:+--quick} $force --runs $runs/deployment --section reports/deployment_section.html"
+fi
 if [[ -n "$quick" && -n "$sweeps" ]]; then
   add "parametric sweeps, quick rows at fast resolution ($runs/sweeps, Dask local cluster)" 500 \
       "$PY -m sweep.studies --quick $force --out $runs/sweeps"
@@ -84,6 +90,7 @@ report() {
     $PY -m sweep.report --sweeps "$runs/sweeps" --out reports --section || return 1
     sections+=(--section reports/sweeps_section.html)
   fi
+  [[ -f reports/deployment_section.html ]] && sections+=(--section reports/deployment_section.html)
   $PY postprocess/report.py --runs "$runs" --out reports "${sections[@]}" || return 1
   # the headline table the README links to is the default run's; a quick run's stays in reports/
   results="docs/results.md"; [[ -n "$quick" ]] && results="reports/results.md"
@@ -122,9 +129,12 @@ done
 case_dirs=("$runs/bending_a40_50N" "$runs/bending_a90_50N" "$runs/axial" "$runs/table_s2" "$runs/string_laws")
 [[ -n "$sweeps" && ( -n "$quick" || -n "$full" ) ]] && case_dirs+=("$runs/sweeps")
 [[ -n "$full" ]] && case_dirs+=("runs/fig_s34")
+[[ -n "$quick" || -n "$full" ]] && case_dirs+=("$runs/deployment")
 summary=$($PY - "${case_dirs[@]}" <<'EOF'
 import json, sys
 from pathlib import Path
+sys.path.insert(0, ".")
+from ccpj.cli import FINDING_STATUSES
 recs = sorted(p for d in sys.argv[1:] if Path(d).is_dir() for p in Path(d).rglob("run.json"))
 failed, findings = [], []
 for p in recs:
@@ -132,7 +142,7 @@ for p in recs:
         st = json.loads(p.read_text()).get("status")
     except (OSError, ValueError):
         st = "unreadable"
-    if st == "not_held":            # the beam cannot hold its shape at rest: a result, shown in the report
+    if st in FINDING_STATUSES:      # cannot hold its shape at rest, or a jammed deployment: a result, in the report
         findings.append(str(p.parent))
     elif st != "ok":
         failed.append(f"{p.parent} ({st})")

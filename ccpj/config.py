@@ -46,7 +46,8 @@ _POS = (0.0, None, False, None)          # > 0
 _NONNEG = (0.0, None, True, None)        # >= 0
 _POS_INT = (1, None, True, None)         # >= 1
 
-TEST_TYPES = ("bending", "tensile", "compressive")
+TEST_TYPES = ("bending", "tensile", "compressive", "deploy")
+STARTS = ("ideal", "deployed")
 RESOLUTIONS = ("fast", "default", "fine")
 STRING_LAWS = ("linear", "ogden", "hysteretic")
 ELASTIC_STRING_LAWS = ("linear", "ogden")
@@ -76,11 +77,13 @@ SCHEMA: tuple[Param, ...] = (
           "(benchmarks/damping_drift.py): it made the 90 deg loop depend on the speed; ccpj/material_damping.py",
           "material loss factor of the resin applied as YADE non-viscous damping pi eta / 2 during the cycle; 0 = undamped (the default)",
           bounds=(0.0, 0.6, True, False)),
-    Param("bead.body_flexibility", float, 0.0, "-",
-          "issue 30: 0 = rigid clumps (model versions 1-10); 1 = each joint's contact springs in series with the "
+    Param("bead.body_flexibility", float, 1.0, "-",
+          "issue 30: 1 (the default from model version 12) = each joint's contact springs in series with the "
           "body flexibility of one bead from a linear-elastic FE of it between rigid seats (fe_reference/"
-          "single_bead, CalculiX; ccpj/bead_compliance.py); other values scale that flexibility (a discrepancy "
-          "study's bead_compliance effect)",
+          "single_bead, CalculiX; ccpj/bead_compliance.py; a bead not in its stored table is solved on first use); "
+          "0 = rigid clumps (model versions 1-11); other values scale that flexibility (a discrepancy study's "
+          "bead_compliance effect).  On: Table S2's E_app within 4 % of the seed's FE (rigid: +51 to +60 %; "
+          "docs/fidelity.md)",
           "the beads' body compliance, as a multiple of the single-bead FE's axial and bending flexibility, in "
           "series with the contact springs (0 = rigid beads; above 0 the edge-ring probes are at least "
           "1 mm, ccpj/bead_compliance.py COMPLIANT_EDGE_PROBE_RADIUS)", bounds=(0.0, 5.0, True, True)),
@@ -143,6 +146,40 @@ SCHEMA: tuple[Param, ...] = (
     Param("test.gravity", bool, True, "-", "Text S1 (beam tested against gravity)", "apply gravity (9.81 m/s2, -z)"),
     Param("test.unload", bool, True, "-", "Fig. S19 (loops need the unloading branch); false for Fig. S34's loading curves",
           "unload after loading (false: load only)"),
+    Param("test.start", str, "ideal", "-",
+          "issue 32: ideal = the seed's FE (\"contact between beads is initiated artificially\"); deployed = the "
+          "beam the deploy protocol leaves (yade_scripts/deployment.py)",
+          "the state a bending, tensile or compressive test starts from: the beads seated in line, or deployed "
+          "from a slack string (deploy.*) by pulling it to test.pretension_N", choices=STARTS),
+    # -- self-deployment (issue 32; Movies S1, S6, S8, S9, Fig. S11) ---------
+    Param("deploy.pose", str, "hanging", "-", "Movie S6 (hanging against gravity); Movies S1, S8 (lying)",
+          "how the loose beads start: hanging from the held base bead under gravity, or lying on a table",
+          choices=("hanging", "lying")),
+    Param("deploy.slack_mm", float, 5.0, "mm",
+          "chosen: 0.5 mm a joint for 11 beads, within the contact model's limit at every cone angle 30-90 deg "
+          "(ccpj/deployment.py max_joint_gap; 80 deg allows 0.66 mm)",
+          "the cord's extra length inside the beam at the start: every joint opens by slack / (bead.count - 1)",
+          bounds=_NONNEG),
+    Param("deploy.pull_speed_mm_s", float, 50.0, "mm/s",
+          "chosen: the bending test's speed (test.indenter_speed_mm_s); the seed's motor speed (Fig. S11) is not "
+          "given, and the deployment sweep varies it",
+          "speed of the cord's end, pulled as a motor spool would until test.pretension_N, then held", bounds=_POS),
+    Param("deploy.hold_s", float, 0.05, "s", "chosen: five periods of the jammed beam's 100 Hz mode",
+          "time the cord is held at the target tension before the deployed state is read", bounds=_NONNEG),
+    Param("deploy.table_friction", float, 0.3, "-",
+          "literature: 0.2-0.4 for photopolymer resin on a smooth bench (no value in the seed)",
+          "bead-table Coulomb friction of the lying start", bounds=_NONNEG),
+    Param("deploy.lateral_scatter_mm", float, 0.1, "mm",
+          "chosen: within the 40 deg cavity's room at 0.5 mm gaps (0.17 mm; ccpj/deployment.py)",
+          "lying start: each bead shifted sideways by its own draw in [-s, s] (the base bead not)", bounds=_NONNEG),
+    Param("deploy.scatter_seed", int, 1, "-", "chosen", "random seed of the lying start's lateral shifts",
+          bounds=(0, None, True, None)),
+    Param("deploy.seated_gap_mm", float, 0.05, "mm",
+          "chosen: ten times the resin's give under 50 N (about 6 um body, a few um contact)",
+          "a joint counts as seated when it is closed to within this of its seated pitch ...", bounds=_POS),
+    Param("deploy.seated_angle_deg", float, 0.2, "deg",
+          "chosen: a tenth of a 0.05 mm seating gap's free rotation at 40 deg (BeadGeometry.seating_gap_free_motion)",
+          "... and its beads' axes are within this angle", bounds=_POS),
     # -- numerics ------------------------------------------------------------
     Param("numerics.resolution", str, "default", "-", "issue 2", "probe / facet / string resolution preset", choices=RESOLUTIONS),
     Param("numerics.edge_probe_radius_mm", float, 0.3, "mm",
@@ -168,7 +205,7 @@ SCHEMA: tuple[Param, ...] = (
           choices=("contacts", "grounded_bound")),
     Param("numerics.timestep_safety", float, 0.7, "-",
           "issue 10 (docs/model.md): of the contacts rule's 2 / omega_max, 1.1 blows up and 0.95 holds "
-          "(tests/test_beam_yade.py). Undamped (bead.loss_factor 0), fast, against 0.5 (0.5 until 17 December, "
+          "(rigid beads; compliant, model version 12: 0.9 holds, 0.95 blows up at 40 deg; tests/test_beam_yade.py). Undamped (bead.loss_factor 0), fast, against 0.5 (0.5 until 17 December, "
           "when the resin damping of the drift made 0.6 and 0.8 ring): 0.7 moved E_app by +0.08 / -0.06 % (40 / 90 "
           "deg), the loop by 0.0 / +0.6 %, the 40 deg residual travel by -0.2 % (0.8: -0.6 %; read at 1 % of the "
           "peak force, ccpj/metrics.py); 0.8 moved the 90 deg F(20 mm) by +6 % (that force moves 1.5 % between one "
@@ -405,6 +442,9 @@ def validate(cfg: dict) -> dict:
                           f"= {_fmt(b['inner_diameter_mm'])} (the string must pass through the bore)")
     if "ogden" in (s["axial_law"], s["hysteretic_base_law"] if s["axial_law"] == "hysteretic" else None):
         ogden_parameters(s["ogden_fit_file"])          # refuses a missing or malformed fit file
+    if cfg["test"]["type"] == "deploy" or cfg["test"]["start"] == "deployed":
+        from ccpj import deployment
+        deployment.check(cfg, BeadGeometry.from_config(cfg))
     beam_mm = b["count"] * b["length_mm"]
     if s["length_mm"] <= beam_mm:
         raise ConfigError(f"string.length_mm = {_fmt(s['length_mm'])}: must exceed the beam length "
@@ -466,7 +506,12 @@ def to_toml(cfg: dict) -> str:
 #    of the string.  The Ogden 40 deg cycle (drift guard at 17.6 mm until 10) and the 10 N one (15.1 mm) run
 #    through with closed books (fast: -0.00 %); the default 40 deg beam at 50 N: E_app 372.1 -> 361.5 MPa, eta
 #    0.099 -> 0.096 (docs/results.md).
-MODEL_VERSION = 11
+# 12: compliant beads by default (bead.body_flexibility = 1; until 11 rigid clumps, now bead.body_flexibility =
+#    0): every joint's contact springs in series with the body flexibility of one bead from a linear-elastic FE
+#    of it (fe_reference/single_bead), and the edge-ring probes at least 1 mm (ccpj/bead_compliance.py).  At
+#    model version 10 it took Table S2's E_app from +51..+60 % to -3.7..-2.0 % of the seed's FE, with the loss
+#    factor unchanged near 0.1 (docs/fidelity.md); the numbers of version 12 are in docs/results.md.
+MODEL_VERSION = 12
 
 
 def config_hash(cfg: dict) -> str:

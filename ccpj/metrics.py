@@ -35,8 +35,11 @@ LOSS_FACTOR_CONVENTION = "W_D/(pi*W_S)"
 # fitted on a uniform grid of its window, not on the samples; 3: the residual travel at RESIDUAL_FORCE_FRACTION
 # of the peak force, not at the first sample of zero force; 4: the force at the maximum travel from a line through
 # the last END_FIT_FRACTION of the loading branch, not its last sample; 5: no definition changed, metrics.json
-# gains residual_displacement_bracket_mm, the spacing of the samples the residual travel is read between)
-METRICS_VERSION = 5
+# gains residual_displacement_bracket_mm, the spacing of the samples the residual travel is read between; 6: no
+# definition changed, a bending run's metrics gain toe_length_mm, and a deployment's are its own, issue 32)
+METRICS_VERSION = 6
+TOE_SECANT = 0.5e-3          # m: the secant over which the steepest slope of the toe compensation is found
+TOE_SEARCH_FRACTION = 0.5    # ... within this fraction of the travel
 # The residual travel is read where the unloading force has fallen to this fraction of the peak force.  Where
 # it first returns to zero depends on the sampling, not on the beam: the force fades to zero over the last
 # tenth of a millimetre as the indenter lifts off (fast 40 deg, 50 N: 0.053 N at 0.601 mm, 0.003 N at 0.551 mm,
@@ -127,6 +130,25 @@ def initial_slope(curve: Curve, window: float = 0.1) -> float:
     grid = np.linspace(d[0], end, max(50, int(sel.sum())))
     k, _ = np.polyfit(grid, np.interp(grid, d[order], f[order]), 1)
     return float(k)
+
+
+def toe_length(curve: Curve, secant: float = TOE_SECANT, search: float = TOE_SEARCH_FRACTION) -> float:
+    """Toe compensation (as ASTM D638's): the travel (m) at which the tangent of the loading branch's
+    steepest secant over ``secant`` (within the first ``search`` of the travel) crosses zero force.  A curve
+    stiffest at its start has none (0); one that stiffens first (a soft start: joints that seat as they are
+    loaded, Text S2) has the travel it took to seat."""
+    d, f = curve.branch(True)
+    order = np.argsort(d, kind="stable")
+    d, f = d[order], f[order]
+    grid = np.arange(d[0], d[0] + search * (curve.max_displacement - d[0]) - secant + 1e-15, secant / 5)
+    if len(grid) < 2:
+        return 0.0
+    f0, f1 = np.interp(grid, d, f), np.interp(grid + secant, d, f)
+    slope = (f1 - f0) / secant
+    i = int(np.argmax(slope))
+    if slope[i] <= 0:
+        return 0.0
+    return float(max(0.0, grid[i] - f0[i] / slope[i] - d[0]))
 
 
 def apparent_bending_modulus(slope_N_per_m: float, lever_arm_m: float, second_moment_m4: float) -> float:

@@ -22,6 +22,7 @@ from ccpj import config as C  # noqa: E402
 from ccpj import metrics as M  # noqa: E402
 from ccpj.bead_geometry import BeadGeometry  # noqa: E402
 from ccpj.cli import run_main  # noqa: E402
+from ccpj.deployment import deployment_metrics  # noqa: E402
 from ccpj.io import read_run_record, write_json  # noqa: E402
 
 SIM_COLUMNS = ("displacement_mm", "force_N", "phase")
@@ -44,6 +45,7 @@ def curve_metrics(curve: M.Curve, cfg: dict, window: float = 0.1) -> dict:
         out.update({
             "apparent_bending_modulus_MPa": M.apparent_bending_modulus(k, a, inertia) / 1e6,
             "initial_slope_N_per_mm": k * 1e-3, "slope_window_fraction": window,
+            "toe_length_mm": M.toe_length(curve) * 1e3,
             "lever_arm_mm": a * 1e3, "second_moment_of_area_mm4": inertia * 1e12,
             # RMS of the loading force about its 1 mm running mean between 2 and 19 mm, over the mean force
             "chatter": M.chatter(curve),
@@ -79,9 +81,13 @@ def read_csv(path: Path, dcol: str, fcol: str, scale_d: float = 1.0, scale_f: fl
 
 def run_dir_metrics(run: Path, cfg_path: Path | None, window: float) -> dict:
     record = read_run_record(run)
+    cfg = C.from_record(record, cfg_path)
+    if cfg["test"]["type"] == "deploy":     # a deployment: its end state and the deployed beam (ccpj/deployment.py)
+        curve = pd.read_csv(run / "curve.csv") if record.get("status") == "ok" else None
+        return {**deployment_metrics(record, curve), "source": str(run / "run.json"),
+                "config_hash": record.get("config_hash"), "metrics_version": M.METRICS_VERSION}
     if record.get("status") not in (None, "ok"):
         raise C.ConfigError(f"{run}: the run failed ({record.get('failure', 'unknown reason')}); no curve to evaluate")
-    cfg = C.from_record(record, cfg_path)
     curve_path = run / "curve.csv"
     curve = read_csv(curve_path, "displacement_mm", "force_N", phase_col="phase")
     out = curve_metrics(curve, cfg, window)
@@ -92,6 +98,10 @@ def run_dir_metrics(run: Path, cfg_path: Path | None, window: float) -> dict:
     def col(name, row):
         return float(row[name]) if name in df.columns else float("nan")
 
+    if "deployment" in record.get("checks", {}):      # test.start = deployed: the deployed beam it started from
+        dep = deployment_metrics(record)
+        out.update({f"deployed_{k}": dep[k] for k in ("tip_error_mm", "largest_misalignment_deg",
+                                                      "largest_offset_mm", "largest_gap_mm")})
     out.update({
         "friction_dissipation_J": col("friction_dissipation_J", last),
         "damping_dissipation_J": col("damping_dissipation_J", last),

@@ -14,7 +14,8 @@ and any HTML sections other tools wrote for it (--section FILE, repeatable): the
 the seed's trends judged from them come that way, written by ``python3 -m sweep.report --section``
 (sweep_<table>.png, trends.csv, sweeps_section.html, beside index.html).  The report reads those
 files and imports nothing of sweep/: the data flows down the floors, from the sweeps' results to
-their page to this one.  Run folders below RUNS/sweeps are not listed among the runs.
+their page to this one.  Run folders below RUNS/sweeps (and the other studies: discrepancy, axial, string_laws,
+deployment, which come as their own sections) are not listed among the runs.
 """
 from __future__ import annotations
 
@@ -33,7 +34,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from ccpj import config as C  # noqa: E402
-from ccpj.cli import run_main  # noqa: E402
+from ccpj.cli import FINDING_STATUSES, run_main  # noqa: E402
 from ccpj.half_space import check_contacts, summary_line  # noqa: E402
 from ccpj.io import save_figure, write_csv, write_text  # noqa: E402
 
@@ -254,13 +255,13 @@ def write_report(runs, out: Path, sections: list[Path] = (), discrepancy: Path |
              "table.t th{white-space:normal;max-width:8em;overflow-wrap:break-word;vertical-align:bottom}"
              ".wide{overflow-x:auto}.fail{color:#b00}img{max-width:100%;border:1px solid #eee;margin:6px 0}pre{background:#f6f6f6;padding:8px;font-size:12px;overflow:auto}</style>",
              "<h1>CCPJ-DEM study report</h1>"]
-    held = summ[summ["status"] == "not_held"] if len(summ) else summ
+    held = summ[summ["status"].isin(FINDING_STATUSES)] if len(summ) else summ
     if len(held):
-        # the physics' answer, not the model's failure (ccpj.cli.ShapeNotHeld)
-        parts.append("<h2>Findings: beams that cannot hold their shape at rest</h2><ul>" + "".join(
+        # the physics' answer, not the model's failure (ccpj.cli.ShapeNotHeld, DeploymentEnded)
+        parts.append("<h2>Findings: beams that cannot hold their shape at rest, deployments that jam</h2><ul>" + "".join(
             f"<li><b>{html.escape(str(r.run))}</b> (cone {r.cone_angle_deg} deg, {r.pretension_N} N): "
             f"{html.escape(str(r.failure))}</li>" for r in held.itertuples()) + "</ul>")
-    failed = summ[~summ["status"].isin(["ok", "not_held"])] if len(summ) else summ
+    failed = summ[~summ["status"].isin(("ok",) + FINDING_STATUSES)] if len(summ) else summ
     if len(failed):
         diagnosis = {r["name"]: _overlap_diagnosis(r) for r in runs}
         parts.append("<h2 class='fail'>Failed runs</h2><ul>" + "".join(
@@ -315,10 +316,11 @@ def main(argv=None) -> int:
     sweeps = args.runs / "sweeps"
     disc = args.discrepancy or args.runs / "discrepancy"
     axial, laws = args.runs / "axial", args.runs / "string_laws"
+    deployment = args.runs / "deployment"        # benchmarks/deployment.py reports it (--section)
     # run_all.sh --quick writes its fast-resolution runs to RUNS/quick and reports them on their own: in the
     # main report they would sit beside the default-resolution runs of the same cases
     quick = args.runs / "quick"
-    runs = load_runs(args.runs, skip=[sweeps, disc, axial, laws, quick])
+    runs = load_runs(args.runs, skip=[sweeps, disc, axial, laws, quick, deployment])
     print(f"report: {write_report(runs, args.out, args.section, disc, axial, laws)} ({len(runs)} runs"
           + (f", {len(args.section)} sections" if args.section else "") + ")")
     return 0

@@ -22,7 +22,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from ccpj import config as C  # noqa: E402
-from ccpj.cli import run_main  # noqa: E402
+from ccpj.cli import FINDING_STATUSES, run_main  # noqa: E402
 from ccpj.io import write_json  # noqa: E402
 from sweep.runner import Job, dask_client, print_flush, run_table_jobs  # noqa: E402
 from sweep.table import read_table, table_keys  # noqa: E402
@@ -75,15 +75,16 @@ def main(argv=None) -> int:
     with dask_client(args.scheduler, args.workers, args.dashboard) as client:
         rows = run_table_jobs({group: (jobs, table_keys(cases), args.out / "results.csv")}, client, args.force,
                               print_flush)[group]
-    # a beam that cannot hold its shape (status "not_held") is a result of the sweep, not a failed case
-    n_held = sum(r["status"] == "not_held" for r in rows)
-    n_failed = sum(r["status"] not in ("ok", "not_held") for r in rows)
+    # a beam that cannot hold its shape (status "not_held"), a deployment that ends jammed: results of the
+    # sweep, not failed cases (ccpj.cli.FINDING_STATUSES)
+    n_held = sum(r["status"] in FINDING_STATUSES for r in rows)
+    n_failed = sum(r["status"] not in ("ok",) + FINDING_STATUSES for r in rows)
     write_json(args.out / "sweep.json", {
         "table": str(args.table), "cases": len(rows), "failed": n_failed, "not_held": n_held,
         "skipped": sum(bool(r["skipped"]) for r in rows), "wall_time_s": time.time() - t0,
         "scheduler": args.scheduler or "local", "extra_overrides": extra})
     print_flush(f"sweep: {len(rows) - n_failed - n_held} of {len(rows)} cases ok"
-                + (f", {n_held} cannot hold their shape" if n_held else "") + f" in {time.time() - t0:.0f} s; "
+                + (f", {n_held} findings (cannot hold their shape, or not deployed)" if n_held else "") + f" in {time.time() - t0:.0f} s; "
                 f"{args.out / 'results.csv'}")
     return 1 if n_failed else 0
 

@@ -39,6 +39,7 @@ def run_case(root: str, python: str, name: str, overrides: list, base_config, ou
     if str(Path(root) / "yade_scripts") not in sys.path:
         sys.path.insert(0, str(Path(root) / "yade_scripts"))
     from ccpj import config as C
+    from ccpj.cli import FINDING_STATUSES
     from ccpj.io import read_run_record, write_json
     from study import is_done
 
@@ -76,14 +77,15 @@ def run_case(root: str, python: str, name: str, overrides: list, base_config, ou
                                      pass_fds=(lock.fileno(),))
             row["wall_time_s"] = time.time() - t0
             rec = read_run_record(out_dir)
-            if rc != 0 and rec.get("status") not in ("failed", "not_held"):
+            if rc != 0 and rec.get("status") not in ("failed",) + FINDING_STATUSES:
                 tail = (out_dir / "log.txt").read_text().strip().splitlines()[-1:] or [""]
                 row["failure"] = f"exit {rc}: {tail[0][:300]}"
                 return row
         rec = read_run_record(out_dir)
         row["status"] = rec.get("status", "failed")
         row["failure"] = rec.get("failure", "") if row["status"] != "ok" else ""
-        if row["status"] == "ok":
+        # a deployment that ended jammed or with its string caught is a finding with a state to read
+        if row["status"] == "ok" or row["status"] in FINDING_STATUSES[1:]:
             metrics_path = out_dir / "metrics.json"
             import json
             metrics = json.loads(metrics_path.read_text()) if metrics_path.is_file() else {}

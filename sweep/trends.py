@@ -177,6 +177,70 @@ def _cone_angle(r):
                                                  f"{fr[40.0] * 1e3:.3g} mJ, 90 deg {fr[90.0] * 1e3:.3g} mJ (x{ratio:.1f})")
 
 
+# -- self-deployment (issue 32): read from the deployments' metrics (ccpj/deployment.py deployment_metrics) --
+TIP = "tip_error_mm"
+SEATED_AT = "tension_all_seated_N"
+LIFTED_AT = "tension_lifted_N"
+ALIGN_MIN_MM = 0.05      # mm: a tip error difference below this is within the jammed beam's own sag scatter
+SPEED_TIP_MM = 0.1       # mm: a quasi-static pull moves the deployed tip by less than this
+
+
+def _deploy_states(df: pd.DataFrame, x: str) -> str:
+    """Each case's end state (a run that ended deployed has status ok: _series reads only those)."""
+    rows = df.copy()
+    rows[x] = pd.to_numeric(rows[x], errors="coerce")
+    return ", ".join(f"{a:g}: {st}" for a, st in zip(rows[x], rows.get("state", rows["status"])))
+
+
+def _cones_align(r):
+    df = r["deploy_cone_angle_lying"]
+    sx = _series(df, "bead.cone_angle_deg", TIP)
+    tip = dict(zip(*sx))
+    if not {40.0, 90.0} <= set(tip):
+        return None, f"needs 40 and 90 deg deployed (states {_deploy_states(df, 'bead.cone_angle_deg')})"
+    off = dict(zip(*_series(df, "bead.cone_angle_deg", "largest_offset_mm")))
+    return tip[40.0] + ALIGN_MIN_MM < tip[90.0], (f"{_fmt(*sx, 'alpha deg', 'tip error mm')}; largest joint offset "
+                                                  f"40 deg {off[40.0]:.3f} mm, 90 deg {off[90.0]:.3f} mm")
+
+
+def _lifts(r):
+    df = r["deploy_cone_angle_hanging"]
+    sx = _series(df, "bead.cone_angle_deg", LIFTED_AT)
+    lifted = {a: t for a, t in zip(*sx) if np.isfinite(t)}
+    if not len(df):
+        return None, "no case ran"
+    drop = dict(zip(*_series(df, "bead.cone_angle_deg", "loose_tip_drop_mm")))
+    angles = sorted(pd.to_numeric(df["bead.cone_angle_deg"], errors="coerce"))
+    held = all(a in lifted for a in angles)
+    return held, (", ".join(f"{a:g} deg: hanging {drop.get(a, float('nan')):.1f} mm low, lifted from "
+                            f"{lifted[a]:.1f} N" if a in lifted else f"{a:g} deg: not lifted" for a in angles)
+                  + f" (states {_deploy_states(df, 'bead.cone_angle_deg')})")
+
+
+def _seats(r):
+    parts, held = [], True
+    for name in ("deploy_cone_angle_lying", "deploy_cone_angle_hanging"):
+        if name not in r:
+            continue
+        df = r[name]
+        x, y = _series(df, "bead.cone_angle_deg", SEATED_AT)
+        states = _deploy_states(df, "bead.cone_angle_deg")
+        held &= len(x) == len(df) and bool(np.all(np.isfinite(y)))
+        parts.append(f"{name.split('_')[-1]}: " + (_fmt(x, y, "alpha deg", "all seated from N") if len(x) else "")
+                     + f" (states {states})")
+    return held, "; ".join(parts)
+
+
+def _speed(r):
+    df = r["deploy_pull_speed_a40"]
+    sx = _series(df, "deploy.pull_speed_mm_s", TIP)
+    if (why := _need(2, sx)):
+        return None, why
+    ss = _series(df, "deploy.pull_speed_mm_s", SEATED_AT)
+    return bool(np.ptp(sx[1]) < SPEED_TIP_MM), (f"{_fmt(*sx, 'mm/s', 'tip error mm')}; "
+                                               f"{_fmt(*ss, 'mm/s', 'all seated from N')}")
+
+
 @dataclass
 class Trend:
     trend: str
@@ -210,6 +274,17 @@ TRENDS = (
           "max/min of E_app over the pretension sweep > 35", _tunability),
     Trend("concavo-convex beads dissipate by friction, flat ones hardly", "Text S1 (0.013 J vs 0.001 J), Fig. S23",
           ("fig_s20_cone_angle",), "eta(40) > eta(90) and friction energy(40) > 3 x friction energy(90)", _cone_angle),
+    Trend("angled beads facilitate alignment when the beam deploys", "Text S1 (on Fig. 3); Movies S1, S8",
+          ("deploy_cone_angle_lying",), f"lying start, 50 N: the deployed tip error at 40 deg below 90 deg's by more "
+          f"than {ALIGN_MIN_MM} mm", _cones_align),
+    Trend("the cantilever lifts itself from hanging against gravity", "Movie S6", ("deploy_cone_angle_hanging",),
+          "every cone angle run ends deployed with its tip lifted to within 0.5 mm of the straight beam", _lifts),
+    Trend("every joint seats before the motor reaches 50 N", "Fig. S11 (the motor's cable, up to about 140 N)",
+          ("deploy_cone_angle_lying", "deploy_cone_angle_hanging"),
+          "every deployment ends deployed, each joint seated from a tension below the target on", _seats),
+    Trend("a quasi-static pull: its speed hardly moves the deployed beam", "the model's own check (issue 32)",
+          ("deploy_pull_speed_a40",), f"the deployed tip error's spread over 25-100 mm/s below {SPEED_TIP_MM} mm",
+          _speed),
 )
 
 

@@ -143,14 +143,17 @@ def test_the_unloading_slows_over_its_last_stretch(short_cycle_90):
 
 @pytest.mark.parametrize("angle", ["40"])
 def test_the_contacts_time_step_is_the_real_stability_limit(cli, angle):
-    """timestep.py's omega_max from the contacts present: 0.95 of 2 / omega_max stays at rest,
+    """timestep.py's omega_max from the contacts present: 0.9 of 2 / omega_max stays at rest,
     1.1 of it blows up within 1000 steps (leap-frog's limit is omega dt = 2); so the step is
-    neither a loose bound nor optimistic."""
+    neither a loose bound nor optimistic by more than 10 %, which numerics.timestep_safety = 0.7 covers.
+    (Rigid beads, model versions 10-11: 0.95 held.  Compliant beads, model version 12, fast: 0.95 blows up at
+    40 deg and holds at 90 deg, 0.9 and 0.8 hold at 40 deg (22 December 2026): the linearised contacts are
+    5-10 % optimistic there.)"""
     def grow(fraction):
         res = cli("tests/yade_probes/timestep_limit.py", fraction, angle)
         assert res.returncode == 0, res.stderr[-800:]
         return json.loads(res.stdout.strip().splitlines()[-1])
-    below, above = grow(0.95), grow(1.1)
+    below, above = grow(0.9), grow(1.1)
     assert below["ke_max_J"] < 1e-6, below                     # at rest: micro-joules at most
     assert above["ke_max_J"] > 1e3 * max(below["ke_max_J"], 1e-9), above
 

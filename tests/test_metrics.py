@@ -220,3 +220,12 @@ def test_the_residual_comes_with_the_spacing_of_the_samples_it_is_read_between()
     assert r1 == pytest.approx(r2, rel=1e-6) == M.residual_displacement(curve(0.05e-3))
     never = M.Curve.from_arrays(np.linspace(0, D, 6), np.linspace(0, K * D, 6), ["loading"] * 5 + ["unloading"])
     assert M.residual_crossing(never) == (0.0, 0.0)
+
+
+def test_the_toe_length_is_where_the_steepest_tangent_crosses_zero_force():
+    d = np.linspace(0, 0.02, 401)
+    straight = M.Curve.from_arrays(d, 600 * d, None, what="straight")
+    assert M.toe_length(straight) == pytest.approx(0.0, abs=1e-12)
+    # a soft start: the force rises as a parabola over the first 2 mm, then with the parabola's end slope
+    soft = np.where(d < 0.002, 0.5 * (d / 0.002) ** 2, 0.5 + (d - 0.002) * 500)
+    assert M.toe_length(M.Curve.from_arrays(d, soft, None, what="soft")) == pytest.approx(1e-3, rel=0.02)

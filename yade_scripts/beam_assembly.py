@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from yade_env import O, wrapper, utils
+from yade_env import O, rotation_matrix, utils, vec3, wrapper
 from yade.gridpfacet import gridNode, gridConnection
 
 from ccpj.bead_compliance import COMPLIANT_EDGE_PROBE_RADIUS, with_body_compliance
@@ -36,7 +36,7 @@ from ccpj.config import SI, si
 from ccpj.contact_layout import GUIDE_RADIUS, STRING_NODE_INSET, INDENTER_RADIUS, RESOLUTIONS, BeadLayout, bead_layout
 from ccpj.string_law import string_area
 
-from yade.minieigenHP import Vector3 as V3  # noqa: E402
+from yade.minieigenHP import Matrix3, Quaternion, Vector3 as V3  # noqa: E402
 GRAVITY = 9.81
 
 # mask bits
@@ -45,6 +45,11 @@ MALE_E, MALE_O, RIM_E, RIM_O, GUIDE_E, GUIDE_O, INDENT = 1, 2, 4, 8, 16, 32, 64
 # probe (ccpj/contact_layout.py TIP_RING_PROBES).  No parity is needed: a bead's tip probes are a bead length
 # from the previous bead's tip facets, and its own are in its clump.
 TIP_BIT0 = 128
+# the lying start's table and the ring of outer probes each bead rests on it with (deployment): a bit of their own
+TABLE = 1 << 28
+TABLE_PROBE_RADIUS = 0.5e-3          # m
+TABLE_PROBES_PER_RING = 12
+TABLE_RING_X = (0.2, 0.8)            # of the bead length: the two rings on the outer cylinder
 
 
 def tip_mask(j: int) -> int:
@@ -92,6 +97,9 @@ class Beam:
     string_lengths: dict = field(default_factory=dict)
     gravity_axis: int = 2
     seating_gaps_mm: list = field(default_factory=list)   # per joint, the gap at the rim (initial misalignment)
+    built_pos: list = field(default_factory=list)         # per bead, its clump's position as built (seated, in line)
+    built_rot: list = field(default_factory=list)         # ... and its rotation as built (3 x 3, world = R local)
+    table_ids: list = field(default_factory=list)         # the lying start's table facets (deployment)
 
     def set_gravity(self, g: float, axis: int = 2) -> None:
         """Gravity g (m/s2, acting in -axis: -z for bending, -x for the vertical beam of the
@@ -211,8 +219,10 @@ def seating_gaps(s: SI, geom: BeadGeometry) -> dict:
     return {"amplitude": amp, "per_joint_mm": [float(a) * 1e3 for a in a_joint], "gap": gap}
 
 
-def build_beam(cfg: dict) -> Beam:
-    """Create bodies for the beam described by cfg (engines must already be set)."""
+def build_beam(cfg: dict, loose: list | None = None, table: bool = False) -> Beam:
+    """Create bodies for the beam described by cfg (engines must already be set).  ``loose``: per bead the
+    rigid motion (R, t) from its seated, in-line pose to where it starts (ccpj.deployment.loose_poses), applied
+    before the string is threaded through the bores; ``table``: the lying start's table under the beam."""
     s = si(cfg)
     res = RESOLUTIONS[s.resolution]
     geom = BeadGeometry.from_si(s)
@@ -286,6 +296,8 @@ def build_beam(cfg: dict) -> Beam:
         n_probes = len(bodies) - first_probe
         for centre, radius in layout.guides:
             bodies.append(_member(utils.sphere(V3(*(centre + shift)), radius, material=mats["guide"]), m["guide"]))
+        if table:
+            bodies += _table_probes(beam, mats, shift)
         cid, member_ids = O.bodies.appendClumped(bodies)
         beam.probe_ids += list(member_ids[first_probe:first_probe + n_probes])
         beam.probe_where.update(zip(member_ids[first_probe:first_probe + n_probes], where))
@@ -294,8 +306,20 @@ def build_beam(cfg: dict) -> Beam:
         beam.bead_ids.append(cid)
         beam.bore_planes.append((geom.bore_offset, L + geom.bore_offset))
     O.bodies[beam.bead_ids[0]].dynamic = False        # the base bead is held by the rig
+    frames = loose or [(np.eye(3), np.zeros(3))] * n
+    for cid, (R, t) in zip(beam.bead_ids, frames):
+        if not (np.allclose(R, np.eye(3)) and not np.any(t)):
+            move_rigidly(cid, R, t)
+    if table:
+        _build_table(beam, mats)
 
-    _build_string(beam, mats)
+    _build_string(beam, mats, frames)
+    # each bead's clump frame as built, seated and in line: its frame now taken back through the loose motion
+    # (after the string: gluing the tip node re-frames the tip bead's clump)
+    for cid, (R, t) in zip(beam.bead_ids, frames):
+        st = O.bodies[cid].state
+        beam.built_pos.append(np.asarray(R).T @ (np.array(vec3(st.pos)) - np.asarray(t)))
+        beam.built_rot.append(np.asarray(R).T @ rotation_matrix(st.ori))
     _build_indenter(beam, mats)
     # bodies whose motion is imposed take no damping, and YADE must not book any for them
     # (it would count lambda |F| |v| dt of the indenter's own work: ccpj/material_damping.py)
@@ -304,7 +328,53 @@ def build_beam(cfg: dict) -> Beam:
     return beam
 
 
-def _build_string(beam: Beam, mats: dict) -> None:
+def move_rigidly(cid: int, R: np.ndarray, t: np.ndarray) -> None:
+    """Move clump cid and its members by world = R @ p + t (positions and orientations), so that the collider
+    sees the members where the clump is before the first step."""
+    q = Quaternion(Matrix3(*[float(v) for v in np.asarray(R).ravel()]))
+    for b in [O.bodies[cid]] + [O.bodies[i] for i in O.bodies[cid].shape.members.keys()]:
+        p = np.asarray(R) @ np.array(vec3(b.state.pos)) + np.asarray(t)
+        b.state.pos = V3(*[float(v) for v in p])
+        b.state.ori = q * b.state.ori
+        b.state.refPos = b.state.pos
+
+
+def _table_probes(beam: Beam, mats: dict, shift: np.ndarray) -> list:
+    """Two rings of spheres on the bead's outer cylinder that rest on the table (mask TABLE only)."""
+    geom, r = beam.geom, TABLE_PROBE_RADIUS
+    if "table_probe" not in mats:
+        mats["table_probe"] = O.materials.append(wrapper.FrictMat(
+            young=beam.layout.indenter_kn / (2 * r), poisson=beam.layout.ks_ratio, density=MEMBER_DENSITY,
+            frictionAngle=math.atan(beam.cfg["deploy"]["table_friction"]), label="table_probe"))
+    out = []
+    for fx in TABLE_RING_X:
+        for j in range(TABLE_PROBES_PER_RING):
+            phi = 2 * math.pi * j / TABLE_PROBES_PER_RING
+            c = np.array([fx * geom.length, (geom.outer_radius - r) * math.cos(phi),
+                          (geom.outer_radius - r) * math.sin(phi)]) + shift
+            out.append(_member(utils.sphere(V3(*c), r, material=mats["table_probe"]), TABLE))
+    return out
+
+
+def _build_table(beam: Beam, mats: dict) -> None:
+    """Two facets under the beam, the plane z = -Ro (the beads' outer surface rests on it)."""
+    n, L, R = beam.si.bead_count, beam.geom.length, beam.geom.outer_radius
+    x0, x1, y = -2 * L, (n + 2) * L + beam.cfg["deploy"]["slack_mm"] * 1e-3, 3 * R
+    corners = [V3(x0, -y, -R), V3(x1, -y, -R), V3(x1, y, -R), V3(x0, y, -R)]
+    for tri in ((0, 1, 2), (0, 2, 3)):
+        f = utils.facet([corners[i] for i in tri], material=mats["facet"], fixed=True)
+        f.mask = TABLE
+        beam.table_ids.append(O.bodies.append(f))
+
+
+def remove_table(beam: Beam) -> None:
+    """The rig takes the deployed beam off the table: the facets go, with their contacts."""
+    for fid in beam.table_ids:
+        O.bodies.erase(fid)
+    beam.table_ids = []
+
+
+def _build_string(beam: Beam, mats: dict, frames: list) -> None:
     """Nodes at the back bore end of the base bead, STRING_NODE_INSET inside both ends of every
     bead's bore (0.5 mm outside its guide rings: ccpj/contact_layout.py) and at the tip's front bore end.  So each joint is
     crossed by its own short segment, from one bead's front guides to the next bead's back
@@ -315,22 +385,29 @@ def _build_string(beam: Beam, mats: dict) -> None:
     geom, n, L = beam.geom, s.bead_count, beam.geom.length
     hb = geom.bore_offset
     rs = s.string_radius
-    xs = [hb] + [x for k in range(n) for x in (k * L + hb + STRING_NODE_INSET, (k + 1) * L + hb - STRING_NODE_INSET)] + [n * L + hb]
-    beam_string = xs[-1] - xs[0]
+    # the nodes on each bead's bore axis as built, then where the bead is (frames: its rigid motion since)
+    per_bead = [[k * L + hb + STRING_NODE_INSET, (k + 1) * L + hb - STRING_NODE_INSET] for k in range(n)]
+    per_bead[0].insert(0, hb)
+    per_bead[-1].append(n * L + hb)
+    pts = np.array([np.asarray(frames[k][0]) @ np.array([x, 0.0, 0.0]) + np.asarray(frames[k][1])
+                    for k in range(n) for x in per_bead[k]])
+    beam_string = float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1)))
     free = s.string_length - beam_string
     beam.string_lengths = {"in_beam_m": beam_string, "free_m": free}
     area = string_area(2 * rs)
     scale = s.string_density_scale
-    beam.anchor_id = O.bodies.append(gridNode(V3(xs[0] - free, 0, 0), rs, material=mats["string"], fixed=True))
-    for x in xs:
-        beam.node_ids.append(O.bodies.append(gridNode(V3(x, 0, 0), rs, material=mats["string"], fixed=False)))
+    beam.anchor_id = O.bodies.append(gridNode(V3(*(pts[0] - np.array([free, 0.0, 0.0]))), rs,
+                                              material=mats["string"], fixed=True))
+    for p in pts:
+        beam.node_ids.append(O.bodies.append(gridNode(V3(*[float(v) for v in p]), rs, material=mats["string"],
+                                                      fixed=False)))
     ids = [beam.anchor_id] + beam.node_ids
     for a, b in zip(ids[:-1], ids[1:]):
         beam.connection_ids.append(O.bodies.append(gridConnection(a, b, rs, material=mats["string_surface"],
                                                                   mask=GUIDE_E | GUIDE_O)))
     # node masses: the string's own (tributary length), scaled to lift the time step;
     # gravity acts on the real mass only (Beam.set_gravity)
-    lengths = np.diff([xs[0] - free] + xs)
+    lengths = np.concatenate([[free], np.linalg.norm(np.diff(pts, axis=0), axis=1)])
     for j, nid in enumerate(beam.node_ids):
         trib = 0.5 * (lengths[j] + (lengths[j + 1] if j + 1 < len(lengths) else 0.0))
         real = s.string_density * area * trib

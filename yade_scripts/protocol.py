@@ -397,6 +397,7 @@ class BeamTest:
         # the load cell: which body, along which world axis, moving which way (set by drive())
         self.driven, self.axis, self.direction = beam.indenter_id, 2, -1.0
         self._travel_end = 0.0          # the driven body's travel at the last sample's end (its work's start)
+        self.energy0: dict = {}         # YADE's energy tallies at the cycle's start (start_cycle)
 
     def drive(self, body_id: int, axis: int, direction: float) -> None:
         self.driven, self.axis, self.direction = body_id, axis, direction
@@ -584,7 +585,7 @@ class BeamTest:
         c = self.mon.contacts()
         acc = self.mon.check_overlap(c, f"{phase} at {d * 1e3:.2f} mm")
         self._check_bore(f"{phase} at {d * 1e3:.2f} mm")
-        en = O.energy
+        en, en0 = O.energy, self.energy0
         s = Sample(
             time_s=O.time - base["t"], phase=phase, displacement_mm=d_force * 1e3,
             force_N=force,
@@ -595,8 +596,8 @@ class BeamTest:
             max_overlap_to_probe_radius=acc["max_overlap_to_probe_radius"],
             bead_contact_energy_J=c["bead"], string_energy_J=c["string"], other_elastic_energy_J=c["other"],
             gravity_energy_J=self.mon.gravity_energy(), kinetic_energy_J=self.mon.kinetic_energy(),
-            friction_dissipation_J=float(en["plastDissip"]) if "plastDissip" in en.keys() else 0.0,
-            damping_dissipation_J=float(en["nonviscDamp"]) if "nonviscDamp" in en.keys() else 0.0,
+            friction_dissipation_J=(float(en["plastDissip"]) - en0.get("plastDissip", 0.0)) if "plastDissip" in en.keys() else 0.0,
+            damping_dissipation_J=(float(en["nonviscDamp"]) - en0.get("nonviscDamp", 0.0)) if "nonviscDamp" in en.keys() else 0.0,
             string_dissipation_J=(self.string.dissipated_energy() - base["string_dissipation"]) if self.string else 0.0,
             probes_on_two_facets=acc["probes_on_two_facets"],
         )
@@ -617,9 +618,11 @@ class BeamTest:
         return s
 
     def start_cycle(self) -> dict:
-        """Zero the energy tallies and take the baselines the cycle's books start from."""
-        O.energy.clear()
+        """Take the baselines the cycle's books start from: YADE's tallies as they stand (not cleared: a law that
+        has tallied once keeps its entry's index, and O.energy.clear() drops the name, so a cycle after a
+        deployment's pull read no friction at all) and the elastic, gravity and kinetic energies."""
         O.trackEnergy = True
+        self.energy0 = {k: float(O.energy[k]) for k in O.energy.keys()}
         if self.cfg["output"]["friction_by_pair"]:
             self.mon.friction_by_pair = FrictionByPair(self.beam)
             self.mon.friction_by_pair.update()          # the contacts' state at the cycle's start
@@ -726,7 +729,7 @@ class BeamTest:
         residual, d_el, d_g, d_k = self._books(last)
         w = last.indenter_work_J
         w_load = max(x.indenter_work_J for x in s)
-        peak_k = max(x.kinetic_energy_J for x in s if x.phase == "loading")
+        peak_k = max(x.kinetic_energy_J for x in s if x.phase == s[0].phase)      # the first stroke: loading, pull
         return {
             "indenter_work_J": w, "indenter_work_loading_J": w_load,
             "delta_elastic_J": d_el, "delta_gravity_J": d_g, "delta_kinetic_J": d_k,

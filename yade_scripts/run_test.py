@@ -35,11 +35,11 @@ import pandas as pd  # noqa: E402
 
 from ccpj import config as C  # noqa: E402
 from ccpj.bead_compliance import check_body  # noqa: E402
-from ccpj.cli import ShapeNotHeld, SimulationError, run_main  # noqa: E402
+from ccpj.cli import DeploymentEnded, ShapeNotHeld, SimulationError, run_main  # noqa: E402
 from ccpj.half_space import CONTACT_COLUMNS  # noqa: E402
 from ccpj.io import write_csv, write_json, write_text  # noqa: E402
 
-IMPLEMENTED_TESTS = ("bending", "tensile", "compressive")
+IMPLEMENTED_TESTS = ("bending", "tensile", "compressive", "deploy")
 
 
 def git_commit() -> str:
@@ -75,10 +75,15 @@ def simulate(cfg: dict, out: Path, progress=print) -> tuple:
     from beam_assembly import build_beam
     from bending import BendingTest
     from axial import AxialTest
+    from deployment import Deployer, DeploymentTest
+    from ccpj.bead_geometry import BeadGeometry
+    from ccpj.deployment import loose_poses
     O.reset()
     make_engines(cfg)
     t_wall = time.time()
-    beam = build_beam(cfg)
+    deploys = cfg["test"]["type"] == "deploy" or cfg["test"]["start"] == "deployed"
+    loose = loose_poses(cfg, BeadGeometry.from_config(cfg)) if deploys else None
+    beam = build_beam(cfg, loose=loose, table=deploys and cfg["deploy"]["pose"] == "lying")
     vtk = None
     if cfg["output"]["vtk"]:
         from yade import export
@@ -88,16 +93,26 @@ def simulate(cfg: dict, out: Path, progress=print) -> tuple:
         def vtk(phase, d):
             exporter.exportSpheres(what={"mask": "b.mask"})
             exporter.exportFacets()
-    test = (BendingTest if beam.si.test_type == "bending" else AxialTest)(cfg, beam, progress=progress, vtk=vtk)
+    kind = {"bending": BendingTest, "deploy": DeploymentTest}.get(beam.si.test_type, AxialTest)
+    test = kind(cfg, beam, progress=progress, vtk=vtk)
     record = {"status": "running", "bodies": len(O.bodies), "beads": len(beam.bead_ids),
               "string_nodes": len(beam.node_ids), "checks": test.checks}
     if beam.body_compliance is not None:
         record["body_compliance"] = beam.body_compliance       # the series springs' fit (ccpj/bead_compliance.py)
     if beam.seating_gaps_mm:
         record["seating_gaps_mm"] = beam.seating_gaps_mm         # per joint, the gap at the rim
+    deployer = test.deployer if kind is DeploymentTest else (Deployer(test) if deploys else None)
     try:
-        progress(f"pretension to {cfg['test']['pretension_N']} N (dt = {O.dt:.3g} s, {len(O.bodies)} bodies)")
-        test.pretension()
+        if deployer is not None and kind is not DeploymentTest:
+            progress(f"deploying ({cfg['deploy']['pose']}, slack {cfg['deploy']['slack_mm']} mm) to "
+                     f"{cfg['test']['pretension_N']} N (dt = {O.dt:.3g} s, {len(O.bodies)} bodies)")
+            _check_deployed(deployer.deploy())
+            record["deployment_curve"] = [dict(s.__dict__) for s in test.samples]
+            deployer.hand_over(test.gravity_axis)
+        else:
+            progress(f"{'loose start' if deployer else 'pretension'} to {cfg['test']['pretension_N']} N "
+                     f"(dt = {O.dt:.3g} s, {len(O.bodies)} bodies)")
+            test.pretension()
         progress(f"at rest: sag {test.checks['at_rest']['tip_sag_mm']:.4f} mm, tension "
                  f"{test.checks['at_rest']['tension_base_N']:.2f} N; {cfg['test']['type']} cycle")
         iter0, wall0 = O.iter, time.time()
@@ -105,7 +120,13 @@ def simulate(cfg: dict, out: Path, progress=print) -> tuple:
         record["cycle_steps"] = O.iter - iter0
         record["cycle_wall_s"] = time.time() - wall0
         record["energy_books"] = test.energy_books()
+        if kind is DeploymentTest:
+            _check_deployed(test.checks["deployment"])
         record["status"] = "ok"
+    except DeploymentEnded as exc:
+        # a finding: the deployment's named end state, with the state in checks.deployment; no curve
+        record["status"], record["failure"] = exc.state, str(exc)
+        samples = None
     except SimulationError as exc:
         # a beam that cannot hold its shape at rest is a finding (ShapeNotHeld), any other stop a failure
         record["status"] = "not_held" if isinstance(exc, ShapeNotHeld) else "failed"
@@ -114,9 +135,21 @@ def simulate(cfg: dict, out: Path, progress=print) -> tuple:
         # the state that failed, for diagnosis (postprocess/half_space.py); not a curve
         write_csv(out / "contacts_at_failure.csv",
                   pd.DataFrame(test.mon.probe_contacts(), columns=list(CONTACT_COLUMNS) + ["shear_force_N"]))
+    if deployer is not None:
+        record["poses"] = deployer.poses
     record.update({"steps": O.iter, "wall_time_s": time.time() - t_wall, "dt_s": O.dt,
                    "interactions": len([i for i in O.interactions if i.isReal])})
     return record, samples, test.contact_maps
+
+
+def _check_deployed(state: dict) -> None:
+    """A deployment that did not end deployed is a finding with its name (ccpj.cli.DeploymentEnded)."""
+    if state["state"] != "deployed":
+        why = {"jammed": f"joints {state['unseated_joints']} locked unseated at {state['tension_motor_N']:.2f} N",
+               "string_caught": f"the cord holds {state['tension_tip_N']:.2f} N at the tip against the motor's "
+                                f"{state['tension_motor_N']:.2f} N"}[state["state"]]
+        raise DeploymentEnded(state["state"], f"the deployment ended {state['state']}: {why} (largest gap "
+                              f"{state['largest_gap_mm']:.3f} mm, angle {state['largest_misalignment_deg']:.2f} deg)")
 
 
 def main(argv=None) -> int:
@@ -142,7 +175,8 @@ def main(argv=None) -> int:
     if out is None:
         raise C.ConfigError("--out: an output folder is required")
     out.mkdir(parents=True, exist_ok=True)
-    for stale in ("curve.csv", "run.json", "contacts_at_failure.csv", "contact_maps.csv"):
+    for stale in ("curve.csv", "run.json", "contacts_at_failure.csv", "contact_maps.csv", "poses.csv",
+                  "deployment_curve.csv"):
         (out / stale).unlink(missing_ok=True)
     write_text(out / "config.toml", C.to_toml(cfg))
 
@@ -155,6 +189,12 @@ def main(argv=None) -> int:
                    "git_commit": git_commit(), "python": sys.version.split()[0], "omp_threads": O.numThreads,
                    "yade_log": yade_log_state(),
                    "loss_factor_convention": "W_D/(pi*W_S)"})
+    poses = record.pop("poses", None)
+    if poses:
+        write_csv(out / "poses.csv", pd.DataFrame(poses))          # every bead's pose at the deployment's frames
+    deployment_curve = record.pop("deployment_curve", None)
+    if deployment_curve:
+        write_csv(out / "deployment_curve.csv", pd.DataFrame(deployment_curve))
     if samples is not None:
         write_csv(out / "curve.csv", pd.DataFrame([s.__dict__ for s in samples]))
         if contact_maps:
@@ -162,6 +202,8 @@ def main(argv=None) -> int:
     write_json(out / "run.json", record)
     if record["status"] == "not_held":
         raise ShapeNotHeld(record["failure"])
+    if record["status"] in ("jammed", "string_caught"):
+        raise DeploymentEnded(record["status"], record["failure"])
     if record["status"] != "ok":
         raise SimulationError(record["failure"])
     eb = record["energy_books"]
