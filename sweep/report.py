@@ -27,6 +27,10 @@ from ccpj.io import save_figure, write_csv, write_text  # noqa: E402
 from sweep.trends import ETA, E, judge  # noqa: E402
 
 FIGURES = ((E, "apparent bending modulus (MPa)"), (ETA, "loss factor"))
+# a deployment table's (ccpj/deployment.py deployment_metrics): how straight it ends up, and the tension it needs
+DEPLOY_FIGURES = (("tip_error_mm", "deployed tip error (mm)"), ("tension_all_seated_N", "every joint seated from (N)"))
+DEPLOY_COLUMNS = ("state", "loose_tip_drop_mm", "tip_error_mm", "largest_misalignment_deg", "largest_offset_mm",
+                  "tension_all_seated_N", "tension_lifted_N", "friction_J", "books_residual_fraction")
 
 
 def load_results(sweeps: Path) -> dict[str, pd.DataFrame]:
@@ -46,18 +50,19 @@ def swept_keys(df: pd.DataFrame) -> list[str]:
 def figure(name: str, df: pd.DataFrame, out: Path) -> str | None:
     keys = swept_keys(df)
     ok = df[df["status"] == "ok"]
-    if not keys or ok.empty or E not in ok.columns:
+    figures = FIGURES if E in ok.columns else DEPLOY_FIGURES if "tip_error_mm" in ok.columns else None
+    if not keys or ok.empty or figures is None:
         return None
     x, groups = keys[0], keys[1:]
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
-    for ax, (col, label) in zip(axes, FIGURES):
+    for ax, (col, label) in zip(axes, figures):
         if col not in ok.columns:
             continue
         for gval, g in (ok.groupby(groups[0] if len(groups) == 1 else groups) if groups else [(None, ok)]):
             g = g.sort_values(x)
             lab = None if gval is None else ", ".join(f"{k} = {v}" for k, v in zip(groups, gval if isinstance(gval, tuple) else (gval,)))
             ax.plot(g[x], g[col], "o-", label=lab)
-        failed = df[df["status"] != "ok"]
+        failed = df[df["status"] != "ok"]          # failed, or a finding (not held, a jammed deployment)
         for v in pd.to_numeric(failed[x], errors="coerce").dropna():
             ax.axvline(v, color="0.7", ls=":", lw=1)
         ax.set_xlabel(f"{x} ({C.PARAMS[x].unit})" if C.PARAMS[x].unit not in ("", "-") else x)
@@ -105,7 +110,7 @@ def section(sweeps: Path, out: Path) -> str:
         if fig:
             parts.append(f"<img src='{fig}'>")
         cols = [c for c in ["case"] + swept_keys(df) + ["status", E, ETA, "W_D_J", "friction_dissipation_J",
-                                                         "force_at_max_displacement_N", "wall_time_s"]
+                                                         "force_at_max_displacement_N", *DEPLOY_COLUMNS, "wall_time_s"]
                 if c in df.columns]
         parts.append("<div class='wide'>" + df[cols].to_html(index=False, float_format=lambda v: f"{v:.4g}",
                                                               na_rep="-", border=0, classes="t") + "</div>")

@@ -199,7 +199,7 @@ def _cones_align(r):
     if not {40.0, 90.0} <= set(tip):
         return None, f"needs 40 and 90 deg deployed (states {_deploy_states(df, 'bead.cone_angle_deg')})"
     off = dict(zip(*_series(df, "bead.cone_angle_deg", "largest_offset_mm")))
-    return tip[40.0] + ALIGN_MIN_MM < tip[90.0], (f"{_fmt(*sx, 'alpha deg', 'tip error mm')}; largest joint offset "
+    return bool(tip[40.0] + ALIGN_MIN_MM < tip[90.0]), (f"{_fmt(*sx, 'alpha deg', 'tip error mm')}; largest joint offset "
                                                   f"40 deg {off[40.0]:.3f} mm, 90 deg {off[90.0]:.3f} mm")
 
 
