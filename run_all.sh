@@ -42,7 +42,7 @@ logs="reports/logs"; mkdir -p "$logs"
 # measured on a fresh clone (README); they only scale the estimate of the time left.
 steps=()
 add() { steps+=("$1|$2|$3"); }
-if [[ -n "$quick" ]]; then e=(5 90 200 120 200 60); else e=(5 75 135 150 450 50); fi
+if [[ -n "$quick" ]]; then e=(5 90 200 120 200 60); else e=(5 80 140 160 530 55); fi
 add "bead meshes" "${e[0]}" "for a in 40 90; do $PY bead_meshes/generate.py --cone-angle \$a --out bead_meshes/bead_a\$a.stl || exit 1; done"
 add "bending at 40 and 90 deg, 50 N ($runs)" "${e[1]}" "$PY yade_scripts/study.py $quick $force --runs $runs"
 add "tensile and compressive tests ($runs/axial)" "${e[2]}" "$PY benchmarks/axial_physics.py --resolution $res --runs $runs/axial $force"

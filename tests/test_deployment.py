@@ -146,3 +146,14 @@ def test_a_bending_test_starts_from_the_deployed_beam(cli, tmp_path):
     curve = pd.read_csv(out / "curve.csv")
     assert set(curve["phase"]) == {"loading", "unloading"} and curve["force_N"].max() > 0.05
     assert abs(rec["energy_books"]["residual_fraction_of_loading_work"]) < 0.03
+
+
+def test_a_compressive_test_starts_from_the_beam_deployed_lying(cli, tmp_path):
+    """Deployed on the table, taken off it and stood up in the axial rig (gravity along the beam)."""
+    res, out = _deploy(cli, tmp_path, "comp", "deploy.slack_mm=3", "deploy.pose=lying", "test.start=deployed",
+                       test="compressive")
+    assert res.returncode == 0, res.stderr[-800:]
+    rec = json.loads((out / "run.json").read_text())
+    assert rec["checks"]["deployment"]["state"] == "deployed"
+    curve = pd.read_csv(out / "curve.csv")
+    assert curve["force_N"].max() > 1.0 and abs(rec["energy_books"]["residual_fraction_of_loading_work"]) < 0.03

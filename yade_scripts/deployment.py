@@ -40,8 +40,8 @@ from protocol import MAX_TENSION_MISMATCH, BeamTest, Sample, newton
 from yade.minieigenHP import Vector3 as V3  # noqa: E402
 
 LOOSE_SETTLE_DAMPING = 0.3       # the loose start's rest, as the pretension's pull (not in the books)
-LOOSE_SETTLE_MAX_S = 0.3         # s: a chain still creeping then starts the pull with its kinetic energy on record
-LOOSE_REST_KINETIC_J = 1e-7      # J: the loose chain at rest (11 beads at 2.6 mm/s)
+LOOSE_SETTLE_MAX_S = 1.0         # s: a chain still creeping then starts the pull with its kinetic energy on record
+LOOSE_REST_KINETIC_J = 1e-6      # J: the loose chain at rest (11 beads at 8 mm/s: at 0.3 s it still fell, 0.85 mJ)
 APPROACH_FRACTION = 0.1          # the last tenth of the tension approached proportionally
 HOLD_SAMPLE_S = 2e-3             # s between samples of the hold
 PULL_RAMP = 0.5e-3               # m: the motor's start ramp (ccpj.stroke.end_ramp)
