@@ -67,6 +67,7 @@ def deployment_table(results: dict) -> pd.DataFrame:
         rows.append({"case": name, "pose": pose, "cone_angle_deg": int(a[1:]), "tension_N": int(t[:-1]),
                      "status": r["status"], "state": m.get("state", r["status"]),
                      "loose_tip_drop_mm": m.get("loose_tip_drop_mm"), "tip_error_mm": m.get("tip_error_mm"),
+                     "tip_off_axis_mm": m.get("tip_lateral_error_mm"),
                      "largest_angle_deg": m.get("largest_misalignment_deg"),
                      "largest_offset_mm": m.get("largest_offset_mm"), "joints_seated": m.get("joints_seated"),
                      "all_seated_from_N": m.get("tension_all_seated_N"), "lifted_from_N": m.get("tension_lifted_N"),
@@ -74,6 +75,7 @@ def deployment_table(results: dict) -> pd.DataFrame:
                      "cord_mJ": _mj(m.get("stored_string_J")), "contacts_mJ": _mj(m.get("stored_bead_contacts_J")),
                      "gravity_mJ": _mj(m.get("gravity_J")), "friction_mJ": _mj(m.get("friction_J")),
                      "books_pct": 100 * m["books_residual_fraction"] if "books_residual_fraction" in m else None,
+                     "largest_drift_mJ": _mj(m.get("books_largest_drift_J")),
                      "wall_s": r["record"].get("wall_time_s")})
     return pd.DataFrame(rows)
 
@@ -164,7 +166,7 @@ def main(argv=None) -> int:
         write_text(args.docs, "\n\n".join([
             "# Self-deployment (issue 32)", "Written by `benchmarks/deployment.py`; the numbers below are that "
             "run's, not copied by hand. " + head,
-            (__doc__.split("\n\n")[3]).replace("\n", " "),
+            (__doc__.split("\n\n")[4]).replace("\n", " "),
             "## The deployments", _md(dep.drop(columns=["status"])),
             "## Bending from the deployed beam against the ideal one", _md(bend.drop(columns=["status"])),
             "## Frames (side view; grey: the straight beam of seated beads)", "\n\n".join(shown)]) + "\n")
@@ -176,7 +178,7 @@ def main(argv=None) -> int:
             dst = args.section.parent / f"deployment_{p.parent.name}.png"
             shutil.copyfile(p, dst)
             imgs.append(f"<img src='{dst.name}' alt='{html.escape(p.parent.name)}'>")
-        table = dep[["case", "state", "loose_tip_drop_mm", "tip_error_mm", "largest_angle_deg", "all_seated_from_N",
+        table = dep[["case", "state", "loose_tip_drop_mm", "tip_off_axis_mm", "largest_angle_deg", "all_seated_from_N",
                      "lifted_from_N", "friction_mJ", "books_pct"]]
         write_text(args.section, "<h2>Self-deployment</h2><p>" + html.escape(head) + "</p><div class='wide'>"
                    + table.to_html(index=False, classes="t", float_format=lambda v: f"{v:.3g}", na_rep="")

@@ -137,6 +137,8 @@ def deployment_metrics(record: dict, curve=None) -> dict:
         raise ConfigError(f"run.json: no deployment in its checks (status {record.get('status')!r}): not a "
                           f"deployment, or it stopped before the pull ended")
     out = {"state": dep["state"], "tip_error_mm": dep["tip_error_mm"],
+           # off the straight beam's axis (the error along it is the joints' compression under the tension)
+           "tip_lateral_error_mm": math.hypot(dep["tip_error_xyz_mm"][1], dep["tip_error_xyz_mm"][2]),
            "tip_error_z_mm": dep["tip_error_xyz_mm"][2], "tip_error_y_mm": dep["tip_error_xyz_mm"][1],
            "largest_misalignment_deg": dep["largest_misalignment_deg"], "largest_offset_mm": dep["largest_offset_mm"],
            "largest_gap_mm": dep["largest_gap_mm"], "joints_seated": dep["joints_seated"], "joints": dep["joints"],
@@ -145,6 +147,7 @@ def deployment_metrics(record: dict, curve=None) -> dict:
            "stored_string_J": dep["stored_string_J"], "stored_bead_contacts_J": dep["stored_bead_contacts_J"],
            "gravity_J": dep["gravity_J"], "friction_J": dep["friction_J"],
            "books_residual_fraction": dep["books_residual_fraction"],
+           "books_largest_drift_J": dep.get("books_largest_drift_J", float("nan")),
            "loose_tip_drop_mm": loose.get("tip_drop_mm", float("nan")),
            "tension_all_seated_N": float("nan"), "tension_lifted_N": float("nan")}
     if curve is not None and len(curve):
@@ -157,5 +160,6 @@ def deployment_metrics(record: dict, curve=None) -> dict:
             first = int(bad[-1]) + 1 if len(bad) else 0
             return float(curve["force_N"].iloc[first])
         out["tension_all_seated_N"] = from_on(curve["joints_seated"] == dep["joints"])
-        out["tension_lifted_N"] = from_on(curve["tip_error_z_mm"].abs() <= LIFTED_WITHIN * 1e3)
+        if record.get("config", {}).get("deploy", {}).get("pose") == "hanging":      # on a table nothing hangs
+            out["tension_lifted_N"] = from_on(curve["tip_error_z_mm"].abs() <= LIFTED_WITHIN * 1e3)
     return out

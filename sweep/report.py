@@ -28,8 +28,8 @@ from sweep.trends import ETA, E, judge  # noqa: E402
 
 FIGURES = ((E, "apparent bending modulus (MPa)"), (ETA, "loss factor"))
 # a deployment table's (ccpj/deployment.py deployment_metrics): how straight it ends up, and the tension it needs
-DEPLOY_FIGURES = (("tip_error_mm", "deployed tip error (mm)"), ("tension_all_seated_N", "every joint seated from (N)"))
-DEPLOY_COLUMNS = ("state", "loose_tip_drop_mm", "tip_error_mm", "largest_misalignment_deg", "largest_offset_mm",
+DEPLOY_FIGURES = (("tip_lateral_error_mm", "deployed tip off the axis (mm)"), ("tension_all_seated_N", "every joint seated from (N)"))
+DEPLOY_COLUMNS = ("state", "loose_tip_drop_mm", "tip_error_mm", "tip_lateral_error_mm", "largest_misalignment_deg", "largest_offset_mm",
                   "tension_all_seated_N", "tension_lifted_N", "friction_J", "books_residual_fraction")
 
 
@@ -50,7 +50,7 @@ def swept_keys(df: pd.DataFrame) -> list[str]:
 def figure(name: str, df: pd.DataFrame, out: Path) -> str | None:
     keys = swept_keys(df)
     ok = df[df["status"] == "ok"]
-    figures = FIGURES if E in ok.columns else DEPLOY_FIGURES if "tip_error_mm" in ok.columns else None
+    figures = FIGURES if E in ok.columns else DEPLOY_FIGURES if "tip_lateral_error_mm" in ok.columns else None
     if not keys or ok.empty or figures is None:
         return None
     x, groups = keys[0], keys[1:]

@@ -178,7 +178,7 @@ def _cone_angle(r):
 
 
 # -- self-deployment (issue 32): read from the deployments' metrics (ccpj/deployment.py deployment_metrics) --
-TIP = "tip_error_mm"
+TIP = "tip_lateral_error_mm"
 SEATED_AT = "tension_all_seated_N"
 LIFTED_AT = "tension_lifted_N"
 ALIGN_MIN_MM = 0.05      # mm: a tip error difference below this is within the jammed beam's own sag scatter
@@ -199,7 +199,7 @@ def _cones_align(r):
     if not {40.0, 90.0} <= set(tip):
         return None, f"needs 40 and 90 deg deployed (states {_deploy_states(df, 'bead.cone_angle_deg')})"
     off = dict(zip(*_series(df, "bead.cone_angle_deg", "largest_offset_mm")))
-    return bool(tip[40.0] + ALIGN_MIN_MM < tip[90.0]), (f"{_fmt(*sx, 'alpha deg', 'tip error mm')}; largest joint offset "
+    return bool(tip[40.0] + ALIGN_MIN_MM < tip[90.0]), (f"{_fmt(*sx, 'alpha deg', 'tip off axis mm')}; largest joint offset "
                                                   f"40 deg {off[40.0]:.3f} mm, 90 deg {off[90.0]:.3f} mm")
 
 
@@ -237,7 +237,7 @@ def _speed(r):
     if (why := _need(2, sx)):
         return None, why
     ss = _series(df, "deploy.pull_speed_mm_s", SEATED_AT)
-    return bool(np.ptp(sx[1]) < SPEED_TIP_MM), (f"{_fmt(*sx, 'mm/s', 'tip error mm')}; "
+    return bool(np.ptp(sx[1]) < SPEED_TIP_MM), (f"{_fmt(*sx, 'mm/s', 'tip off axis mm')}; "
                                                f"{_fmt(*ss, 'mm/s', 'all seated from N')}")
 
 
@@ -275,15 +275,16 @@ TRENDS = (
     Trend("concavo-convex beads dissipate by friction, flat ones hardly", "Text S1 (0.013 J vs 0.001 J), Fig. S23",
           ("fig_s20_cone_angle",), "eta(40) > eta(90) and friction energy(40) > 3 x friction energy(90)", _cone_angle),
     Trend("angled beads facilitate alignment when the beam deploys", "Text S1 (on Fig. 3); Movies S1, S8",
-          ("deploy_cone_angle_lying",), f"lying start, 50 N: the deployed tip error at 40 deg below 90 deg's by more "
-          f"than {ALIGN_MIN_MM} mm", _cones_align),
+          ("deploy_cone_angle_lying",), f"lying start, 50 N: the deployed tip's distance off the straight beam's axis "
+          f"at 40 deg below 90 deg's by more than {ALIGN_MIN_MM} mm", _cones_align),
     Trend("the cantilever lifts itself from hanging against gravity", "Movie S6", ("deploy_cone_angle_hanging",),
           "every cone angle run ends deployed with its tip lifted to within 0.5 mm of the straight beam", _lifts),
     Trend("every joint seats before the motor reaches 50 N", "Fig. S11 (the motor's cable, up to about 140 N)",
           ("deploy_cone_angle_lying", "deploy_cone_angle_hanging"),
           "every deployment ends deployed, each joint seated from a tension below the target on", _seats),
     Trend("a quasi-static pull: its speed hardly moves the deployed beam", "the model's own check (issue 32)",
-          ("deploy_pull_speed_a40",), f"the deployed tip error's spread over 25-100 mm/s below {SPEED_TIP_MM} mm",
+          ("deploy_pull_speed_a40",), f"the deployed tip's distance off the axis spreads over 25-100 mm/s by less than "
+          f"{SPEED_TIP_MM} mm",
           _speed),
 )
 

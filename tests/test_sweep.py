@@ -297,9 +297,9 @@ def _deployments(angles, states, **cols):
 
 
 def test_deployment_trends_are_judged_from_the_deployed_cases_only():
-    lying = _deployments([40, 90], ["deployed", "deployed"], tip_error_mm=[0.05, 0.4], largest_offset_mm=[0.01, 0.2],
+    lying = _deployments([40, 90], ["deployed", "deployed"], tip_lateral_error_mm=[0.05, 0.4], largest_offset_mm=[0.01, 0.2],
                          tension_all_seated_N=[12.0, 30.0])
-    hanging = _deployments([40, 90], ["deployed", "jammed"], tip_error_mm=[0.3, None], tension_lifted_N=[25.0, None],
+    hanging = _deployments([40, 90], ["deployed", "jammed"], tip_lateral_error_mm=[0.3, None], tension_lifted_N=[25.0, None],
                            loose_tip_drop_mm=[46.0, 60.0], tension_all_seated_N=[17.0, None])
     res = {j.trend: j for j in T.judge({"deploy_cone_angle_lying": lying, "deploy_cone_angle_hanging": hanging})}
     align = res["angled beads facilitate alignment when the beam deploys"]
@@ -308,10 +308,10 @@ def test_deployment_trends_are_judged_from_the_deployed_cases_only():
     assert lifts.held is False and "90 deg: not lifted" in lifts.numbers and "90: jammed" in lifts.numbers
     assert res["every joint seats before the motor reaches 50 N"].held is False
     # flat beads that end straighter than cones: the alignment claim is not held
-    lying.loc[1, "tip_error_mm"] = 0.02
+    lying.loc[1, "tip_lateral_error_mm"] = 0.02
     res = {j.trend: j for j in T.judge({"deploy_cone_angle_lying": lying})}
     assert res["angled beads facilitate alignment when the beam deploys"].held is False
     # a jammed 40 deg case: not judged, with the states said
-    stuck = _deployments([40, 90], ["jammed", "deployed"], tip_error_mm=[None, 0.3], largest_offset_mm=[None, 0.1])
+    stuck = _deployments([40, 90], ["jammed", "deployed"], tip_lateral_error_mm=[None, 0.3], largest_offset_mm=[None, 0.1])
     (j,) = [j for j in T.judge({"deploy_cone_angle_lying": stuck}) if "alignment" in j.trend]
     assert j.held is None and "40: jammed" in j.numbers

@@ -10,7 +10,7 @@
                        deployed       every joint seated
                        jammed         a joint locked unseated at the full tension
                        string_caught  every joint seated, but the cord's tension at the tip short of the
-                                      motor's by more than 2 % (friction in the bores holds it)
+                                      motor's by more than 10 % (friction in the bores holds it)
 
 The energy books of the pull (J, from the start of the pull): the motor's work
     W_pull = dU_string + dU_bead_contacts + dU_other (bores, table) + dU_gravity + dK + D_friction
@@ -35,7 +35,7 @@ from beam_assembly import GRAVITY, remove_table
 from ccpj import deployment as D
 from ccpj.cli import SimulationError
 from ccpj.stroke import end_ramp
-from protocol import MAX_TENSION_MISMATCH, BeamTest, Sample, newton
+from protocol import BeamTest, Sample, newton
 
 from yade.minieigenHP import Vector3 as V3  # noqa: E402
 
@@ -43,6 +43,16 @@ LOOSE_SETTLE_DAMPING = 0.3       # the loose start's rest, as the pretension's p
 LOOSE_SETTLE_MAX_S = 1.0         # s: a chain still creeping then starts the pull with its kinetic energy on record
 LOOSE_REST_KINETIC_J = 1e-6      # J: the loose chain at rest (11 beads at 8 mm/s: at 0.3 s it still fell, 0.85 mJ)
 APPROACH_FRACTION = 0.1          # the last tenth of the tension approached proportionally
+# the cord caught: its tension at the tip more than this short of the motor's.  A seated beam's cord has slid
+# through ten bores round kinks of a few degrees and keeps their capstan loss, exp(-mu_bore x the kinks' angles):
+# the 40 deg beam hanging at 20 N held 19.66 N at the tip against the motor's 20.15 N (2.4 %, fast)
+CAUGHT_FRACTION = 0.10
+# the drift guard's floor during the pull, of the work the motor will have put in at the target (T^2 / 2k of the
+# cord), so that the guard stops a pull whose books drift by more than 1 % of that work (its 10 %): the slack is
+# taken in at almost no tension, while the hand-overs of a kinked cord sliding through the base bead place up to
+# 0.5 mJ wrongly (hanging, 90 deg, fast: 0.50 mJ at 1.6 mm of pull, against 77 mJ of pull at 20 N, 500 mJ at
+# 50 N); outcome() reports the largest drift of the pull beside the books at its end
+DRIFT_FLOOR_OF_PULL = 0.1
 HOLD_SAMPLE_S = 2e-3             # s between samples of the hold
 PULL_RAMP = 0.5e-3               # m: the motor's start ramp (ccpj.stroke.end_ramp)
 FRAMES = 8                       # poses recorded over the pull (and one at the loose start, one at the end)
@@ -135,6 +145,8 @@ class Deployer:
         s0 = t._sample("pull", 0.0, base, t.mon.tension_base())
         self.annotate(s0, self.state())
         k_string = 1.0 / sum(1.0 / O.interactions[a, b].phys.kn for a, b in self.beam.segment_pairs())
+        floor0 = t.drift_floor
+        t.drift_floor = max(floor0, DRIFT_FLOOR_OF_PULL * target ** 2 / (2 * k_string))
         # the pull the motor may need: the slack, the cord's stretch to the target, twice over
         limit = 2.0 * (t.cfg["deploy"]["slack_mm"] * 1e-3 + target / k_string) + 5e-3
         every = t.si.sample_every
@@ -175,6 +187,8 @@ class Deployer:
             s = t._sample("hold", d, base, f_mean, d)
             self.annotate(s, self.state())
         self.record_poses("deployed", d, t.mon.tension_base())
+        self.largest_drift = max(abs(t._books(x)[0]) for x in t.samples)
+        t.drift_floor = floor0
         return t.samples
 
     def outcome(self) -> dict:
@@ -184,7 +198,7 @@ class Deployer:
         books = t.energy_books()
         last, b = t.samples[-1], t.base_energy
         tb, tt = t.mon.tension_base(), t.mon.tension_tip()
-        caught = tb > 0 and (tb - tt) / tb > MAX_TENSION_MISMATCH
+        caught = tb > 0 and (tb - tt) / tb > CAUGHT_FRACTION
         # a joint left unseated is the first thing wrong with the beam; a seated beam whose cord holds less at the
         # tip than the motor pulls has it caught in the bores
         name = "jammed" if st["unseated_joints"] else ("string_caught" if caught else "deployed")
@@ -208,6 +222,7 @@ class Deployer:
             "books_residual_J": books["residual_J"],
             "books_residual_fraction": books["residual_J"] / books["indenter_work_J"]
             if books["indenter_work_J"] > 0 else float("nan"),
+            "books_largest_drift_J": self.largest_drift,
             "seated_gap_mm": self.seated_gap * 1e3, "seated_angle_deg": math.degrees(self.seated_angle),
         }
         return rec
@@ -232,6 +247,7 @@ class Deployer:
         t.tip_rest = t.mon.tip_height(gravity_axis)
         self.beam.set_gravity(GRAVITY if t.si.gravity else 0.0, gravity_axis)
         t.timestep.update(allow_raise=True)
+        t.tension_mismatch_limit = CAUGHT_FRACTION      # what a deployed cord may keep (above)
         newton().damping = LOOSE_SETTLE_DAMPING          # as after the ideal pull; settle() ends it
         t.settle()
 

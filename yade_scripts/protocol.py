@@ -375,6 +375,9 @@ class BeamTest:
 
     gravity_axis = 2                 # -z: the cantilever of the bending rig
     drift_floor = ENERGY_DRIFT_FLOOR  # J: the smallest loading work the drift guard measures against
+    # tip against base tension at rest: a cord threaded straight through seated beads; a deployed one has slid
+    # through the bores round its kinks and keeps their capstan loss (deployment.py sets its own)
+    tension_mismatch_limit = MAX_TENSION_MISMATCH
 
     def __init__(self, cfg: dict, beam: Beam, progress=None, vtk=None):
         self.cfg, self.beam = cfg, beam
@@ -558,7 +561,7 @@ class BeamTest:
             "tip_sag_mm": sag * 1e3, "tip_sag_limit_mm": sag_limit * 1e3,
             "tip_sag_from_seating_gaps_mm": gap_sag * 1e3,
             "tension_base_N": tb, "tension_tip_N": tt, "tension_mismatch": mismatch,
-            "tension_mismatch_limit": MAX_TENSION_MISMATCH,
+            "tension_mismatch_limit": self.tension_mismatch_limit,
             "max_probe_overlap_mm": c["max_pen"] * 1e3, "kinetic_energy_J": self.mon.kinetic_energy(),
             "settle_time_s": O.time - t0, "string_offset_mm": self._check_bore("after pretension") * 1e3,
         }
@@ -568,9 +571,9 @@ class BeamTest:
             gaps = f" + {gap_sag * 1e3:.3f} mm its seating gaps allow" if self.beam.seating_gaps_mm else ""
             raise ShapeNotHeld(f"after pretension the tip sinks {sag * 1e3:.3f} mm under self-weight "
                                f"(> {MAX_TIP_SAG * 1e3} mm{gaps}): the beam does not hold its shape")
-        if self.si.pretension > 0 and mismatch > MAX_TENSION_MISMATCH:
+        if self.si.pretension > 0 and mismatch > self.tension_mismatch_limit:
             raise SimulationError(f"at rest the tip tension {tt:.2f} N differs from the base {tb:.2f} N by "
-                                  f"{mismatch * 100:.1f} % (> {MAX_TENSION_MISMATCH * 100:.0f} %)")
+                                  f"{mismatch * 100:.1f} % (> {self.tension_mismatch_limit * 100:.0f} %)")
 
     # ------------------------------------------------------ the cycle
     def _sample(self, phase: str, d: float, base: dict, force: float, d_force: float | None = None) -> Sample:
