@@ -5,7 +5,9 @@
 
 Cases (each a headless run of yade_scripts/run_test.py, two at a time):
   deploy_<pose>_a<angle>_<T>N       --test deploy: 40 and 90 deg, hanging (Movie S6) and lying, to 20 and 50 N
-  bending_<start>_a<angle>_<T>N     the bending test from the ideal beam and from the one deployed hanging
+  bending_<start>_a<angle>_<T>N     the bending test from the ideal beam (ideal), from the one deployed hanging
+                                    (deployed) and from the one deployed lying, then taken off the table
+                                    (deployed-lying)
 --quick: 50 N only.
 
 Printed and written (--docs: the markdown, its frames in docs/figures/; --section: an HTML section for
@@ -50,9 +52,9 @@ def cases(quick: bool, resolution: str) -> dict:
             for pose in POSES:
                 out[f"deploy_{pose}_a{a}_{t}N"] = ["test.type=deploy", f"deploy.pose={pose}",
                                                     f"bead.cone_angle_deg={a}", f"test.pretension_N={t}"] + res
-            for start in ("ideal", "deployed"):
-                out[f"bending_{start}_a{a}_{t}N"] = ["test.type=bending", f"test.start={start}",
-                                                      "deploy.pose=hanging", f"bead.cone_angle_deg={a}",
+            for start, pose in (("ideal", "hanging"), ("deployed", "hanging"), ("deployed-lying", "lying")):
+                out[f"bending_{start}_a{a}_{t}N"] = ["test.type=bending", f"test.start={start.split('-')[0]}",
+                                                      f"deploy.pose={pose}", f"bead.cone_angle_deg={a}",
                                                       f"test.pretension_N={t}"] + res
     return out
 
@@ -168,7 +170,7 @@ def main(argv=None) -> int:
             "run's, not copied by hand. " + head,
             (__doc__.split("\n\n")[4]).replace("\n", " "),
             "## The deployments", _md(dep.drop(columns=["status"])),
-            "## Bending from the deployed beam against the ideal one", _md(bend.drop(columns=["status"])),
+            "## Bending from the deployed beam against the ideal one", _md(bend),
             "## Frames (side view; grey: the straight beam of seated beads)", "\n\n".join(shown)]) + "\n")
         print(f"wrote {args.docs}")
     if args.section:

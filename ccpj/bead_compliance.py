@@ -61,6 +61,9 @@ FE_POISSON = 0.4
 ON_DEMAND_MESH_MM = 1.0
 ON_DEMAND_TIMEOUT_S = 1800.0
 FE_PYTHON = "/usr/bin/python3.11"       # Debian's, with python3-gmsh (install_deps.sh)
+AXIAL_WEIGHT_WHEN_BOTH_FAIL = 0.01      # series_factors: the bending target first where both cannot be met,
+SERIES_FACTOR_BOUNDS = (0.01, 100.0)    # ... a family's body spring kept within these of its contact springs,
+FALLBACK_ROTATION_TOLERANCE = 0.10      # ... and refused if it misses the bending compliance by more than this
 
 
 @lru_cache(maxsize=None)
@@ -228,10 +231,24 @@ def series_factors(layout, geom, c_ax: float, c_rot: float) -> dict:
 
     sol, info, ok, msg = fsolve(residual, x0=[0.0, 0.0], full_output=True)
     achieved = _axial_and_rotation(joint_compliance(pos, nrm, series(sol), layout.ks_ratio, x_ref))
+    matched = "both"
     if ok != 1 or np.max(np.abs(np.array(achieved) / target - 1)) > 1e-3:
-        raise ConfigError(f"bead.body_flexibility: no series springs give the FE's body compliance at "
-                          f"bead.cone_angle_deg = {_fmt(math.degrees(geom.cone_angle))} ({msg.strip()})")
-    return {"s_rim": math.exp(sol[0]), "s_inner": math.exp(sol[1]),
+        # Two families cannot give both where the inner probes carry nearly all of both (30 deg, where softening
+        # the inner ones to the bending target already makes the joint 1.4 times too soft axially): the bending
+        # compliance, which sets E_app, is matched and the axial one comes as near as it can, both on record
+        from scipy.optimize import least_squares
+        lo, hi = math.log(SERIES_FACTOR_BOUNDS[0]), math.log(SERIES_FACTOR_BOUNDS[1])
+        fit = least_squares(lambda ls: residual(ls) * np.array([AXIAL_WEIGHT_WHEN_BOTH_FAIL, 1.0]), x0=[0.0, 0.0],
+                            bounds=([lo, lo], [hi, hi]))
+        sol = fit.x
+        achieved = _axial_and_rotation(joint_compliance(pos, nrm, series(sol), layout.ks_ratio, x_ref))
+        matched = "rotation first"
+        if abs(achieved[1] / target[1] - 1) > FALLBACK_ROTATION_TOLERANCE:
+            raise ConfigError(f"bead.body_flexibility: no series springs give the FE's body compliance at "
+                              f"bead.cone_angle_deg = {_fmt(math.degrees(geom.cone_angle))} ({msg.strip()}; the "
+                              f"nearest misses the bending compliance by {achieved[1] / target[1] - 1:+.1%})")
+    return {"s_rim": math.exp(sol[0]), "s_inner": math.exp(sol[1]), "matched": matched,
+            "axial_mismatch": achieved[0] / target[0] - 1, "rotation_mismatch": achieved[1] / target[1] - 1,
             "contact_axial_m_per_N": c0[0], "contact_rotation_rad_per_Nm": c0[1],
             "body_axial_m_per_N": c_ax, "body_rotation_rad_per_Nm": c_rot,
             "joint_axial_m_per_N": achieved[0], "joint_rotation_rad_per_Nm": achieved[1]}

@@ -48,6 +48,21 @@ def save_figure(fig, path) -> None:
     plt.close(fig)
 
 
+def read_csv_with(path, needed, absent_hint: str):
+    """A CSV as a pandas DataFrame that has every column of ``needed``; a missing file (with ``absent_hint``,
+    what writes it) or column is a ConfigError naming it."""
+    import pandas as pd
+    from ccpj.errors import ConfigError
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"{path}: no such file ({absent_hint})")
+    frame = pd.read_csv(path)
+    missing = [c for c in needed if c not in frame.columns]
+    if missing:
+        raise ConfigError(f"{path}: missing column(s) {', '.join(missing)}; expected {', '.join(needed)}")
+    return frame
+
+
 def read_run_record(run_dir) -> dict:
     """A run folder's run.json as a dict, or {} when the folder has none (a measured curve)."""
     path = Path(run_dir) / "run.json"

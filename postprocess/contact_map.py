@@ -24,8 +24,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from ccpj.cli import run_main  # noqa: E402
-from ccpj.config import ConfigError  # noqa: E402
-from ccpj.io import atomic_path, write_csv  # noqa: E402
+from ccpj.io import atomic_path, read_csv_with, write_csv  # noqa: E402
 
 ROLES = {"male_surface": ("male-surface probes", "tab:blue"), "male_tip_edge": ("male-tip ring (bore)", "tab:red"),
          "female_rim_edge": ("female-rim ring (outer edge)", "tab:green")}
@@ -99,13 +98,8 @@ def main(argv=None) -> int:
     ap.add_argument("--joints", type=int, default=3, help="joints shown, from the base (default 3)")
     args = ap.parse_args(argv)
     for d in args.runs:
-        f = d / "contact_maps.csv"
-        if not f.is_file():
-            raise ConfigError(f"{f}: no contact maps; run the test with --set output.contact_maps=true")
-        maps = pd.read_csv(f)
-        missing = [c for c in NEEDED if c not in maps.columns]
-        if missing:
-            raise ConfigError(f"{f}: missing columns {missing}; expected {list(NEEDED)}")
+        maps = read_csv_with(d / "contact_maps.csv", NEEDED,
+                             "no contact maps; run the test with --set output.contact_maps=true")
         areas = contact_areas(maps)
         write_csv(d / "contact_areas.csv", areas)
         draw(maps, f"{d.name}: probe normal forces by azimuth", d / "contact_map.png", args.joints)

@@ -24,8 +24,7 @@ import pandas as pd  # noqa: E402
 from ccpj import config as C  # noqa: E402
 from ccpj.bead_geometry import BeadGeometry  # noqa: E402
 from ccpj.cli import run_main  # noqa: E402
-from ccpj.errors import ConfigError  # noqa: E402
-from ccpj.io import save_figure  # noqa: E402
+from ccpj.io import read_csv_with, save_figure  # noqa: E402
 
 NEEDED = ("frame", "label", "travel_mm", "tension_N", "bead", "x_mm", "y_mm", "z_mm", "built_x_mm", "built_y_mm",
           "built_z_mm") + tuple(f"R{i}{j}" for i in range(3) for j in range(3))
@@ -33,14 +32,7 @@ MAX_PANELS = 6
 
 
 def read_poses(run: Path) -> pd.DataFrame:
-    path = run / "poses.csv"
-    if not path.is_file():
-        raise ConfigError(f"{path}: no such file (a deploy run, or a test with test.start = deployed, writes it)")
-    poses = pd.read_csv(path)
-    missing = [c for c in NEEDED if c not in poses.columns]
-    if missing:
-        raise ConfigError(f"{path}: missing column(s) {', '.join(missing)}")
-    return poses
+    return read_csv_with(run / "poses.csv", NEEDED, "a deploy run, or a test with test.start = deployed, writes it")
 
 
 def bead_outlines(geom: BeadGeometry) -> list[np.ndarray]:

@@ -144,3 +144,17 @@ def test_the_dem_joint_shortens_with_the_fe_body_compliance_added(joints):
     added = joints[1]["axial_m_per_N"] - joints[0]["axial_m_per_N"]
     fe = BC.fe_flexibility(BeadGeometry.from_mm(15, 15, 0.78, 40), E, NU)[0]
     assert added == pytest.approx(fe, rel=0.10)
+
+
+def test_where_two_families_cannot_give_both_the_bending_compliance_comes_first():
+    """30 deg, fast: softening the inner probes to the bending target makes the joint too soft axially, so the
+    fit matches the bending compliance (which sets E_app) and puts the axial miss on record."""
+    g = BeadGeometry.from_mm(15, 15, 0.78, 30, 0.05)
+    lay = bead_layout(g, E, NU, RS, "fast", edge_probe_radius=1e-3)
+    _, fit = BC.with_body_compliance(lay, g, E, NU)
+    assert fit["matched"] == "rotation first"
+    assert abs(fit["rotation_mismatch"]) < 1e-3 and 0 < fit["axial_mismatch"] < 0.3
+    assert BC.SERIES_FACTOR_BOUNDS[0] <= fit["s_rim"] and BC.SERIES_FACTOR_BOUNDS[0] <= fit["s_inner"]
+    # default resolution meets both
+    lay = bead_layout(g, E, NU, RS, "default", edge_probe_radius=1e-3)
+    assert BC.with_body_compliance(lay, g, E, NU)[1]["matched"] == "both"

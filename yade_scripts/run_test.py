@@ -99,6 +99,9 @@ def simulate(cfg: dict, out: Path, progress=print) -> tuple:
               "string_nodes": len(beam.node_ids), "checks": test.checks}
     if beam.body_compliance is not None:
         record["body_compliance"] = beam.body_compliance       # the series springs' fit (ccpj/bead_compliance.py)
+        if beam.body_compliance["matched"] != "both":
+            progress(f"note: the beads' body springs match the FE's bending compliance; the axial one is "
+                     f"{beam.body_compliance['axial_mismatch']:+.1%} off (ccpj/bead_compliance.py series_factors)")
     if beam.seating_gaps_mm:
         record["seating_gaps_mm"] = beam.seating_gaps_mm         # per joint, the gap at the rim
     deployer = test.deployer if kind is DeploymentTest else (Deployer(test) if deploys else None)
