@@ -200,7 +200,7 @@ def _cones_align(r):
         return None, f"needs 40 and 90 deg deployed (states {_deploy_states(df, 'bead.cone_angle_deg')})"
     off = dict(zip(*_series(df, "bead.cone_angle_deg", "largest_offset_mm")))
     return bool(tip[40.0] + ALIGN_MIN_MM < tip[90.0]), (f"{_fmt(*sx, 'alpha deg', 'tip off axis mm')}; largest joint offset "
-                                                  f"40 deg {off[40.0]:.3f} mm, 90 deg {off[90.0]:.3f} mm")
+                                                  f"40 deg {off[40.0]:.3g} mm, 90 deg {off[90.0]:.3g} mm")
 
 
 def _lifts(r):
