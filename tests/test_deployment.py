@@ -149,11 +149,14 @@ def test_a_bending_test_starts_from_the_deployed_beam(cli, tmp_path):
 
 
 def test_a_compressive_test_starts_from_the_beam_deployed_lying(cli, tmp_path):
-    """Deployed on the table, taken off it and stood up in the axial rig (gravity along the beam)."""
+    """Deployed on the table, taken off it and stood up in the axial rig (gravity along the beam).  The 4-bead
+    beam has three joints where the seed's has ten, so it is pushed 0.15 mm, not 0.5 (0.5 mm sank a probe by half
+    its radius: 0.17 mm a joint)."""
     res, out = _deploy(cli, tmp_path, "comp", "deploy.slack_mm=3", "deploy.pose=lying", "test.start=deployed",
-                       test="compressive")
+                       "test.max_displacement_mm=0.15", test="compressive")
     assert res.returncode == 0, res.stderr[-800:]
     rec = json.loads((out / "run.json").read_text())
     assert rec["checks"]["deployment"]["state"] == "deployed"
     curve = pd.read_csv(out / "curve.csv")
     assert curve["force_N"].max() > 1.0 and abs(rec["energy_books"]["residual_fraction_of_loading_work"]) < 0.03
+    assert rec["checks"]["at_rest"]["tension_mismatch_limit"] == 0.10       # a deployed cord's capstan loss allowed
