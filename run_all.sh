@@ -152,7 +152,7 @@ for f in failed[:20]:
 EOF
 )
 read -r n_cases n_failed n_findings <<<"$(head -1 <<<"$summary")"
-[[ "$n_findings" != "0" ]] && echo "run_all.sh: $n_findings case(s) cannot hold their shape at rest (a finding, not a failed run: the report lists them)"
+[[ "$n_findings" != "0" ]] && echo "run_all.sh: $n_findings finding(s): beams that cannot hold their shape at rest, deployments that jam (not failed runs: the report lists them)"
 elapsed=$(($(date +%s) - t0))
 if [[ ${#failed_steps[@]} -gt 0 || "$n_failed" != "0" ]]; then
   tail -n +2 <<<"$summary" | sed 's/^/  failed: /'

@@ -74,7 +74,8 @@ def figure(name: str, df: pd.DataFrame, out: Path) -> str | None:
         if groups:
             ax.legend(fontsize=8)
     n_fail = int((df["status"] != "ok").sum())
-    fig.suptitle(f"{name}: {len(ok)} case(s) ok" + (f", {n_fail} failed (dotted)" if n_fail else ""), fontsize=10)
+    fig.suptitle(f"{name}: {len(ok)} case(s) ok" + (f", {n_fail} failed or a finding (dotted; the table says which)"
+                                                     if n_fail else ""), fontsize=10)
     fig.tight_layout()
     target = f"sweep_{name}.png"
     save_figure(fig, out / target)

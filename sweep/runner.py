@@ -25,6 +25,7 @@ from pathlib import Path
 
 import cloudpickle
 
+from ccpj.cli import FINDING_STATUSES
 from ccpj.io import write_csv
 from sweep import case as case_module
 from sweep.table import Case
@@ -123,7 +124,7 @@ def run_jobs(jobs: list[Job], client, force: bool = False, on_done=None, progres
                             pure=False, retries=0)
         futures[fut] = i
     results: list[dict | None] = [None] * len(jobs)
-    t0, walls, failed, last_beat = time.time(), [], 0, time.time()
+    t0, walls, failed, findings, last_beat = time.time(), [], 0, 0, time.time()
     progress(f"sweep: {len(jobs)} cases on {n_slots} worker{'s' * (n_slots > 1)} "
              f"({client.scheduler.address if hasattr(client, 'scheduler') else client})")
     pending = set(futures)
@@ -140,7 +141,9 @@ def run_jobs(jobs: list[Job], client, force: bool = False, on_done=None, progres
             except Exception as exc:          # a worker lost or a bug in the case function: record it, go on
                 res = {"case": job.case.name, "status": "failed", "failure": f"{type(exc).__name__}: {exc}"[:500]}
             results[i] = res
-            if res.get("status") != "ok":
+            if res.get("status") in FINDING_STATUSES:      # not held, a jammed deployment: a result, not a failure
+                findings += 1
+            elif res.get("status") != "ok":
                 failed += 1
             if not res.get("skipped") and res.get("status") == "ok":
                 walls.append(float(res.get("wall_time_s", 0.0)))
@@ -154,11 +157,11 @@ def run_jobs(jobs: list[Job], client, force: bool = False, on_done=None, progres
             how = ("skipped (complete)" if res.get("skipped") else
                    f"{res.get('status')} in {_fmt_s(float(res.get('wall_time_s', 0.0)))}")
             why = f": {res.get('failure')}" if res.get("status") != "ok" else ""
-            progress(f"[{n_done}/{len(jobs)} done, {failed} failed, {running} running] "
+            progress(f"[{n_done}/{len(jobs)} done, {failed} failed, {findings} findings, {running} running] "
                      f"{job.group}/{job.case.name} {how}{why}{left}")
             last_beat = time.time()
         if pending and time.time() - last_beat >= 60:
-            progress(f"[{len(jobs) - len(pending)}/{len(jobs)} done, {failed} failed, "
+            progress(f"[{len(jobs) - len(pending)}/{len(jobs)} done, {failed} failed, {findings} findings, "
                      f"{min(len(pending), n_slots)} running] elapsed {_fmt_s(time.time() - t0)}")
             last_beat = time.time()
     return results

@@ -20,7 +20,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from ccpj import config as C  # noqa: E402
-from ccpj.cli import run_main  # noqa: E402
+from ccpj.cli import FINDING_STATUSES, run_main  # noqa: E402
 from sweep.__main__ import add_cluster_options, check_cluster_options  # noqa: E402
 from sweep.runner import Job, dask_client, print_flush, run_table_jobs  # noqa: E402
 from sweep.table import read_table, table_keys  # noqa: E402
@@ -59,8 +59,10 @@ def main(argv=None) -> int:
     with dask_client(args.scheduler, args.workers, args.dashboard) as client:
         rows = run_table_jobs(groups, client, args.force, print_flush)
     n = sum(len(r) for r in rows.values())
-    n_failed = sum(x["status"] != "ok" for r in rows.values() for x in r)
-    print_flush(f"studies: {n - n_failed} of {n} cases ok in {time.time() - t0:.0f} s ({len(groups)} tables)")
+    n_failed = sum(x["status"] not in ("ok",) + FINDING_STATUSES for r in rows.values() for x in r)
+    n_found = sum(x["status"] in FINDING_STATUSES for r in rows.values() for x in r)
+    print_flush(f"studies: {n - n_failed - n_found} of {n} cases ok, {n_found} findings (not held, not deployed) "
+                f"in {time.time() - t0:.0f} s ({len(groups)} tables)")
     if args.report:
         from sweep.report import main as report_main
         report_main(["--sweeps", str(args.out), "--out", str(args.report)])

@@ -10,7 +10,9 @@ energy books), DIR/config.toml and, with output.vtk = true, DIR/vtk/*.vtu.
 A run that goes unstable writes run.json with status "failed", no curve, and
 DIR/contacts_at_failure.csv (every probe contact at that moment, for
 postprocess/half_space.py), and exits 3; a beam that cannot hold its shape at rest
-(too little tension to jam it) is a finding: status "not_held", no curve, exit 4.
+(too little tension to jam it) is a finding: status "not_held", no curve, exit 4; so is a deployment
+(--test deploy, or test.start = deployed) that ends jammed or with its cord caught: status "jammed" or
+"string_caught", the state in run.json's checks.deployment, poses.csv, no curve, exit 5.
 
 Under yade-batch the parameters come from the table: columns named like the
 configuration keys with '.' written '__' (bead__cone_angle_deg), plus `out`.
