@@ -109,6 +109,15 @@ def on_demand_path(geom, nu: float) -> Path:
     return shipped if shipped.is_file() else cache_dir() / name
 
 
+def fe_arguments(geom, nu: float, out: Path) -> list[str]:
+    """bead_fe.py's arguments that solve this one bead at the on-demand mesh into ``out``."""
+    d = _dims_mm(geom)
+    return ["--angles", f"{math.degrees(geom.cone_angle):.12g}", "--poisson-ratio", f"{nu:.12g}",
+            "--length-mm", f"{d['bead.length_mm']:.12g}", "--outer-diameter-mm", f"{d['bead.outer_diameter_mm']:.12g}",
+            "--inner-diameter-mm", f"{d['bead.inner_diameter_mm']:.12g}", "--mesh-size-mm", f"{ON_DEMAND_MESH_MM:g}",
+            "--out", str(out)]
+
+
 def _solve_on_demand(geom, nu: float) -> dict:
     """Run fe_reference/single_bead/bead_fe.py on this one bead (sharp edges, as the stored table) and cache it;
     a run that cannot is a ConfigError that says what to do."""
@@ -119,10 +128,7 @@ def _solve_on_demand(geom, nu: float) -> dict:
     deg = math.degrees(geom.cone_angle)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.stem}.{os.getpid()}.json")
-    cmd = [FE_PYTHON, str(FE_SCRIPT), "--angles", f"{deg:.12g}", "--poisson-ratio", f"{nu:.12g}",
-           "--length-mm", f"{d['bead.length_mm']:.12g}", "--outer-diameter-mm",
-           f"{d['bead.outer_diameter_mm']:.12g}", "--inner-diameter-mm", f"{d['bead.inner_diameter_mm']:.12g}",
-           "--mesh-size-mm", f"{ON_DEMAND_MESH_MM:g}", "--out", str(tmp)]
+    cmd = [FE_PYTHON, str(FE_SCRIPT)] + fe_arguments(geom, nu, tmp)
     print(f"bead.body_flexibility: this bead (L {d['bead.length_mm']:g} mm, Do {d['bead.outer_diameter_mm']:g} mm, "
           f"Di {d['bead.inner_diameter_mm']:g} mm, {deg:g} deg, nu {nu:g}) is not in the stored FE table; solving "
           f"it once with CalculiX (about 2 min), cached as {path}", file=sys.stderr, flush=True)

@@ -79,7 +79,7 @@ def check(cfg: dict, geom) -> None:
                               f"(neighbours must stay in each other's cavity; ccpj/deployment.py)")
 
 
-def loose_poses(cfg: dict, geom) -> list[tuple[np.ndarray, np.ndarray]]:
+def loose_poses(cfg: dict) -> list[tuple[np.ndarray, np.ndarray]]:
     """Per bead, (R, t): the rigid motion from its seated, in-line pose as built to its loose start,
     world = R @ built + t.  The base bead does not move."""
     d, n = cfg["deploy"], cfg["bead"]["count"]

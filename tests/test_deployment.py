@@ -43,12 +43,12 @@ def test_the_deployed_state_of_a_seated_beam_is_zero_and_a_turned_tip_bead_is_se
 def test_the_loose_start_opens_every_joint_by_the_same_gap_and_scatters_only_when_lying():
     cfg = C.load(None, ["test.type=deploy", "deploy.slack_mm=3", "bead.count=4"])
     geom = BeadGeometry.from_config(cfg)
-    poses = D.loose_poses(cfg, geom)
+    poses = D.loose_poses(cfg)
     assert [t[0] for _, t in poses] == pytest.approx([0.0, 1e-3, 2e-3, 3e-3])
     assert all(t[1] == 0 for _, t in poses)
     cfg = C.load(None, ["test.type=deploy", "deploy.slack_mm=3", "bead.count=4", "deploy.pose=lying",
                         "deploy.lateral_scatter_mm=0.2"])
-    lateral = [t[1] for _, t in D.loose_poses(cfg, geom)]
+    lateral = [t[1] for _, t in D.loose_poses(cfg)]
     assert lateral[0] == 0 and 0 < max(abs(v) for v in lateral) <= 2e-4
 
 

@@ -78,13 +78,12 @@ def simulate(cfg: dict, out: Path, progress=print) -> tuple:
     from bending import BendingTest
     from axial import AxialTest
     from deployment import Deployer, DeploymentTest
-    from ccpj.bead_geometry import BeadGeometry
     from ccpj.deployment import loose_poses
     O.reset()
     make_engines(cfg)
     t_wall = time.time()
     deploys = cfg["test"]["type"] == "deploy" or cfg["test"]["start"] == "deployed"
-    loose = loose_poses(cfg, BeadGeometry.from_config(cfg)) if deploys else None
+    loose = loose_poses(cfg) if deploys else None
     beam = build_beam(cfg, loose=loose, table=deploys and cfg["deploy"]["pose"] == "lying")
     vtk = None
     if cfg["output"]["vtk"]:

@@ -219,12 +219,7 @@ def solve_sweep_beads(mesh_size_mm: float) -> int:
         if out.is_file():
             print(f"{name}: kept")
             continue
-        dims = BC._dims_mm(geom)
-        main(["--angles", f"{math.degrees(geom.cone_angle):.12g}", "--poisson-ratio", f"{nu:.12g}",
-              "--length-mm", f"{dims['bead.length_mm']:.12g}",
-              "--outer-diameter-mm", f"{dims['bead.outer_diameter_mm']:.12g}",
-              "--inner-diameter-mm", f"{dims['bead.inner_diameter_mm']:.12g}",
-              "--mesh-size-mm", f"{mesh_size_mm:g}", "--out", str(out)])
+        main(BC.fe_arguments(geom, nu, out))
     return 0
 
 
