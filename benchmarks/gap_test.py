@@ -14,8 +14,9 @@ On the reduced beam of the tests (tests/data/discrepancy_base.toml: 5 beads, 4 m
   first null set's sigmas, linear in between).  The rate at which bead_friction is named.
 The first stage only (--max-effects 1, no next-test search): the gap test is its first question.
 Every model run is cached (OUT/cache): the grid runs are the same for every draw, only the verifying
-runs at each draw's surrogate minimum are new.  Prints the rates beside the omnibus chi^2 alone, the
-test of the workflow before issue 34, on the same draws.
+runs at each draw's surrogate minimum are new.  Prints the rates beside the test of the workflow before
+issue 34 (the omnibus chi^2 alone, with the repeats' scatter and a fixed 3 % as sigma), on the same draws,
+and the chi^2 per feature of noise-only data before and after the best fit.
 """
 from __future__ import annotations
 
@@ -25,6 +26,8 @@ import math
 import subprocess
 import sys
 from pathlib import Path
+
+import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -69,13 +72,33 @@ def row(kind: str, value: float | None, seed: int, res: dict) -> dict:
             "leading_effect_p": t["leading_effect"]["p_value"], "lambda": t["leading_effect"]["lambda"],
             "chi2_before": sum(g["weight"] * g["z"] ** 2 for per in res["gap_before"].values() for g in per.values()),
             "n_features": res["n_features"],
+            "chi2_best_fit": min(r["chi2"] for r in res["ranking"]),
             "flagged": res["verdict"] != "no significant discrepancy",
-            "omnibus_alone_flags": t["omnibus_chi2_p"] < ALPHA}
+            "before_issue_34_flags": before_issue_34_p(res) < ALPHA}
+
+
+def before_issue_34_p(res: dict) -> float:
+    """The gap test of the workflow before issue 34, on the same data: the omnibus chi^2 alone, against the
+    chi^2 table, with each repeat-measured feature's sigma the repeats' own scatter (not the standard error
+    of their mean) and a fixed 3 % of the model's value in quadrature."""
+    from scipy import stats
+    from discrepancy.features import FEATURES, REPEAT_FLOOR_RELATIVE
+    s = n = 0.0
+    for c, per in res["gap_before"].items():
+        for name, g in per.items():
+            value, sigma, _, deviations = res["measured"][c][name]
+            if len(deviations) >= 2:
+                d = np.asarray(deviations)
+                sigma = max(float(np.std(d, ddof=1)), REPEAT_FLOOR_RELATIVE * abs(value), FEATURES[name].floor)
+            sigma = math.hypot(sigma, 0.03 * abs(g["model"]))
+            s += g["weight"] * ((g["model"] - value) / sigma) ** 2
+            n += g["weight"]
+    return float(stats.chi2.sf(s, n))
 
 
 def effect_size(res: dict, cache: Path) -> float:
     """The friction change of one noise sigma (module note), from the cached grid runs at 0.15 and 0.20."""
-    from discrepancy.features import FEATURES, MODEL_RELATIVE
+    from discrepancy.features import FEATURES, total_sigma
     from discrepancy.measured import read_measured
     from discrepancy.features import known_quantities
     from discrepancy.model import Model, run_features
@@ -86,9 +109,9 @@ def effect_size(res: dict, cache: Path) -> float:
         f0 = run_features(cache / C.config_hash(model.config(c)), model.config(c), c.curves[0])
         over = ["friction.bead_bead=0.2"]
         f1 = run_features(cache / C.config_hash(model.config(c, over)), model.config(c, over), c.curves[0])
-        for name, (value, sigma_m) in res["measured"][c.name].items():
+        for name, reading in res["measured"][c.name].items():
             if name in f0 and name in f1:
-                sigma = math.hypot(sigma_m, MODEL_RELATIVE * abs(f0[name]))
+                sigma = float(total_sigma(reading, f0[name]))
                 s += FEATURES[name].weight * ((f1[name] - f0[name]) / sigma) ** 2
     return 0.05 / math.sqrt(s)
 
@@ -125,12 +148,13 @@ def main(argv=None) -> int:
     write_csv(args.out / "gap_test.csv", df)
     null = df[df.kind == "noise only"]
     print(f"\nnoise only, {len(null)} draws: flagged {int(null.flagged.sum())} ({null.flagged.mean():.0%}; target <= 5 %), "
-          f"named {int((null.named != '').sum())}; the omnibus chi^2 alone would flag {int(null.omnibus_alone_flags.sum())}; "
-          f"chi2 before / features: median {float((null.chi2_before / null.n_features).median()):.2f}")
+          f"named {int((null.named != '').sum())}; the test before issue 34 flags {int(null.before_issue_34_flags.sum())}; "
+          f"chi2 / features, median: {float((null.chi2_before / null.n_features).median()):.2f} before any fit, "
+          f"{float((null.chi2_best_fit / (null.n_features - 1)).median()):.2f} for the best fit (over features - 1)")
     for kind, g in df[df.kind != "noise only"].groupby("kind", sort=False):
         print(f"{kind} (friction {g.hidden_friction.iloc[0]}), {len(g)} draws: bead_friction named in "
-              f"{int((g.named == 'bead_friction').sum())}, flagged {int(g.flagged.sum())}; the omnibus chi^2 alone "
-              f"flags {int(g.omnibus_alone_flags.sum())}")
+              f"{int((g.named == 'bead_friction').sum())}, flagged {int(g.flagged.sum())}; the test before issue 34 "
+              f"flags {int(g.before_issue_34_flags.sum())}")
     print(f"wrote {args.out / 'gap_test.csv'}")
     return 0
 

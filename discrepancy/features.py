@@ -16,21 +16,38 @@ of the condition's first measured record before any of this (read_as), so
 that both sides are sampled alike.
 
 Uncertainty of a measured feature (its sigma), the first that applies:
-* the scatter (standard deviation, ddof = 1) of its value over the repeats,
-  when there are at least two: a model predicts one beam, and a new beam
-  differs from the mean by that scatter;
-* the std of summary.csv;
+* the standard error of the repeats' mean, s / sqrt(n) (s their standard
+  deviation, ddof = 1, n >= 2): the model predicts the nominal beam, and the
+  mean of n repeats scatters about it by that much.  Until issue 34 this was s
+  itself (a prediction interval for one more beam), which made a fit to
+  noise-only data give chi^2 about a third of its degrees of freedom;
+* the std of summary.csv (the uncertainty of the value it gives);
 * DEFAULT_RELATIVE (5 %) of the value: the seed's repeats scatter by about that
   much (the shaded bands of Figs. S2, S8, S39; the seed prints no number);
 each at least its FLOOR (a load cell's 0.02 N, an encoder's 0.05 mm, 0.02 on
-the loss factor).  The model's own reproducibility, MODEL_RELATIVE = 3 % (the
-tolerance issue 10 sets for halving the speed or the time step), is added in
-quadrature, so that no gap is claimed inside the model's numerical scatter.
+the loss factor).  Three repeats give s with two degrees of freedom, and a
+repeat's common force scale moves every force feature together: z is then
+neither normal nor independent across features, so the workflow draws its
+tests' null distributions from the repeats' own deviations (``Reading.deviations``,
+discrepancy/null.py) instead of reading chi^2 tables.
+
+The model's own scatter, ``Reading.model_relative`` (relative to the model's
+value, added in quadrature): measured by the workflow for each condition as
+the change of every feature when the time step alone is made 6/7 as long
+(numerics.timestep_safety; a change that should change nothing): max of the
+feature's own |change| / sqrt(2) and the condition's robust pooled
+1.4826 median(|change| / |value|) / sqrt(2) (discrepancy/null.py,
+model_scatter).  Until issue 34 this was a fixed 3 % (the tolerance issue 10
+set for halving the speed or the step); on the reduced beam the measured change
+is 0.1-0.9 % on most features, 6 % on the unloading stiffness.  It is the
+scatter of the model at its resolution, not its resolution's bias, which is
+part of what a calibration at that resolution absorbs (docs/guide.md).
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -40,8 +57,22 @@ from ccpj.metrics import Curve
 
 GRID = tuple(round(0.1 * i, 1) for i in range(1, 11))
 DEFAULT_RELATIVE = 0.05
-MODEL_RELATIVE = 0.03
 REPEAT_FLOOR_RELATIVE = 0.01
+
+
+class Reading(NamedTuple):
+    """A measured feature: its value, its sigma (module note), the model's relative scatter (filled in by
+    the workflow once measured; 0 until then) and, for a mean of repeats, each repeat's deviation from it."""
+    value: float
+    sigma: float
+    model_relative: float = 0.0
+    deviations: tuple = ()
+
+
+def total_sigma(reading, prediction):
+    """What a gap is divided by: the measured sigma and the model's scatter at ``prediction`` (a number or
+    an array) in quadrature."""
+    return np.hypot(reading[1], reading[2] * np.abs(prediction))
 
 
 @dataclass(frozen=True)
@@ -146,34 +177,36 @@ def read_as(model: Curve, measured: Curve) -> Curve:
 
 
 def measured_features(curves: list[Curve], summary: dict, cfg: dict) -> dict:
-    """feature -> (value, sigma) of a measured condition; the summary's value wins for the quantities it gives."""
+    """feature -> Reading of a measured condition; the summary's value wins for the quantities it gives."""
     per_curve = [curve_features(c, cfg) for c in curves]
     out = {}
     for name, feat in FEATURES.items():
         vals = [p[name] for p in per_curve if name in p]
+        deviations = ()
         if name in summary:
             value, std = summary[name]
             sigma = std if math.isfinite(std) and std > 0 else DEFAULT_RELATIVE * abs(value)
         elif len(vals) >= 2:
             value = float(np.mean(vals))
-            sigma = max(float(np.std(vals, ddof=1)), REPEAT_FLOOR_RELATIVE * abs(value))
+            sigma = max(float(np.std(vals, ddof=1)), REPEAT_FLOOR_RELATIVE * abs(value)) / math.sqrt(len(vals))
+            deviations = tuple(float(v - value) for v in vals)
         elif len(vals) == 1:
             value, sigma = vals[0], DEFAULT_RELATIVE * abs(vals[0])
         else:
             continue
-        out[name] = (value, max(sigma, feat.floor))
+        out[name] = Reading(value, max(sigma, feat.floor), 0.0, deviations)
     return out
 
 
 def compare(measured: dict, model: dict) -> dict:
     """feature -> {measured, model, difference, sigma, z, weight} for the features both have."""
     out = {}
-    for name, (value, sigma_m) in measured.items():
+    for name, reading in measured.items():
         if name not in model:
             continue
-        sigma = math.hypot(sigma_m, MODEL_RELATIVE * abs(model[name]))
-        diff = model[name] - value
-        out[name] = {"measured": value, "model": model[name], "difference": diff, "sigma": sigma,
+        sigma = float(total_sigma(reading, model[name]))
+        diff = model[name] - reading[0]
+        out[name] = {"measured": reading[0], "model": model[name], "difference": diff, "sigma": sigma,
                      "z": diff / sigma, "weight": FEATURES[name].weight}
     return out
 

@@ -9,19 +9,18 @@ Their expected separation is the chi^2 between the two predictions,
 
 with sigma the noise the measured repeats show, feature by feature: the median over the measured
 conditions of sigma / |value| (features.measured_features), times the named prediction, the feature's
-floor and the model's reproducibility in quadrature, as features.compare divides by.  S is what a
+floor and the model's measured scatter (discrepancy/null.py) in quadrature, as features.compare divides by.  S is what a
 measurement of that condition would add to the chi^2 of the wrong model, on average (plus the number of
 features, which both carry alike).  The condition chosen is the one whose smallest S over the
 alternatives is largest: it separates the named model from every alternative.
 """
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
 
-from discrepancy.features import DEFAULT_RELATIVE, FEATURES, MODEL_RELATIVE
+from discrepancy.features import DEFAULT_RELATIVE, FEATURES, total_sigma
 from discrepancy.measured import Condition, conditions_toml
 
 # the conditions searched, in this order (the first N that the measured set does not hold): the seed's rigs
@@ -57,13 +56,14 @@ def candidates(measured_conditions, n: int = DEFAULT_SEARCHED) -> list[Condition
 
 
 def relative_noise(measured: dict) -> dict:
-    """feature -> the median over the measured conditions of sigma / |value|."""
+    """feature -> (the median over the measured conditions of sigma / |value|, the median of the model's
+    relative scatter)."""
     per = {}
     for feats in measured.values():
-        for name, (value, sigma) in feats.items():
-            if value:
-                per.setdefault(name, []).append(sigma / abs(value))
-    return {name: float(np.median(v)) for name, v in per.items()}
+        for name, r in feats.items():
+            if r.value:
+                per.setdefault(name, []).append((r.sigma / abs(r.value), r.model_relative))
+    return {name: tuple(float(x) for x in np.median(np.array(v), axis=0)) for name, v in per.items()}
 
 
 def separation(named: dict, alternative: dict, noise: dict) -> float:
@@ -73,7 +73,8 @@ def separation(named: dict, alternative: dict, noise: dict) -> float:
         if name not in alternative or name not in FEATURES:
             continue
         feat = FEATURES[name]
-        sigma = math.hypot(max(noise.get(name, DEFAULT_RELATIVE) * abs(f), feat.floor), MODEL_RELATIVE * abs(f))
+        measured_rel, model_rel = noise.get(name, (DEFAULT_RELATIVE, 0.0))
+        sigma = float(total_sigma((f, max(measured_rel * abs(f), feat.floor), model_rel), f))
         s += feat.weight * ((alternative[name] - f) / sigma) ** 2
     return s
 

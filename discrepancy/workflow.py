@@ -2,9 +2,12 @@
 add it and show the gap shrink.
 
 1. Compare (features.py): every feature of every condition, model minus
-   measured over its uncertainty (z).  The gap is significant when the
-   weighted chi^2 = sum w z^2 over n = sum w features has a p-value below
-   ALPHA (1 %) under chi^2 with n degrees of freedom.
+   measured over its uncertainty (z).  Two gap tests, each at ALPHA (1 %):
+   the omnibus weighted chi^2 = sum w z^2 over n = sum w features, and the
+   likelihood ratio of the leading candidate against none
+   (``leading_effect_test``); both read their p values off noise draws of
+   the model itself with noise of the measured kind (``null_draws``,
+   discrepancy/null.py), as does the test of a fit's remaining gap.
 2. Calibrate each candidate effect within its bounds with few runs: the model
    at GRID_POINTS values of its key (ends and middle; log-spaced for a
    modulus), for every condition, plus the model as it stands (the effect's
@@ -50,7 +53,8 @@ import numpy as np
 from scipy import stats
 
 from ccpj.cli import SimulationError
-from discrepancy.features import FEATURES, MODEL_RELATIVE, chi2, compare, gap_norm, measured_features
+from discrepancy import null as NULL
+from discrepancy.features import FEATURES, chi2, compare, gap_norm, measured_features, total_sigma
 
 ALPHA = 0.01
 GRID_POINTS = 3
@@ -62,10 +66,21 @@ MARGIN_RUNNER = 6.0
 DENSE = 401
 
 
-def significant(gaps: dict) -> tuple[bool, float]:
+def significant(gaps: dict, null_chi2: np.ndarray | None = None) -> tuple[bool, float]:
+    """Is the gap more than noise?  p from ``null_chi2`` (the chi^2 of noise draws, discrepancy/null.py:
+    a fit's remaining gap against the same fit to noise of the measured kind) when given, else from the
+    chi^2 table with n = sum w degrees of freedom."""
     s, n = chi2(gaps)
-    p = float(stats.chi2.sf(s, n)) if n > 0 else 1.0
+    if null_chi2 is not None:
+        p = drawn_p(null_chi2, s)
+    else:
+        p = float(stats.chi2.sf(s, n)) if n > 0 else 1.0
     return p < ALPHA, p
+
+
+def drawn_p(null: np.ndarray, observed: float) -> float:
+    """The p value of ``observed`` against draws of its null: (1 + #{draw >= observed}) / (1 + draws)."""
+    return float((1 + np.sum(null >= observed)) / (1 + len(null)))
 
 
 def _u(effect, v):
@@ -133,7 +148,7 @@ def _prediction_table(effect, evaluated: list, measured: dict):
     dense_u = np.array([_u(effect, v) for v in _dense_values(effect)])
     keys, rows, sig, w = [], [], [], []
     for cname in ok[0][1]:
-        for name, (_, sigma_m) in measured[cname].items():
+        for name in measured[cname]:
             ys = [f[cname].get(name) for _, f in ok]
             if any(y is None for y in ys):
                 continue
@@ -141,7 +156,7 @@ def _prediction_table(effect, evaluated: list, measured: dict):
             pred = np.concatenate([dense, ys])
             keys.append((cname, name))
             rows.append(pred)
-            sig.append(np.hypot(sigma_m, MODEL_RELATIVE * np.abs(pred)))
+            sig.append(total_sigma(measured[cname][name], pred))
             w.append(FEATURES[name].weight)
     return keys, np.array(rows), np.array(sig), np.array(w)
 
@@ -226,9 +241,8 @@ def not_excluded(effects, evaluated: dict, base: dict, reference: dict, measured
         ref = np.array([reference[keys[j][0]][keys[j][1]] for j in keep])
         f0 = np.array([base[keys[j][0]][keys[j][1]] for j in keep])
         m = np.array([measured[keys[j][0]][keys[j][1]][0] for j in keep])
-        sm = np.array([measured[keys[j][0]][keys[j][1]][1] for j in keep])
         moved = ref[:, None] + (pred[keep, :DENSE] - f0[:, None])
-        sigma = np.hypot(sm[:, None], MODEL_RELATIVE * np.abs(moved))
+        sigma = np.array([total_sigma(measured[keys[j][0]][keys[j][1]], row) for j, row in zip(keep, moved)])
         total = (w[keep][:, None] * ((moved - m[:, None]) / sigma) ** 2).sum(axis=0)
         lo, hi = e.bounds
         v = _dense_values(e)
@@ -261,8 +275,42 @@ def check_not_excluded(listed: list, effects, conditions, model, measured, fixed
     return len(listed) * len(conditions)
 
 
-def leading_effect_test(effects, evaluated: dict, base: dict, measured: dict, chi2_none: float,
-                        chi2_best: float, draws: int = LR_DRAWS, seed: int = LR_SEED) -> dict:
+def null_draws(effects, evaluated: dict, base: dict, measured: dict, draws: int = LR_DRAWS,
+               seed: int = LR_SEED) -> dict:
+    """chi^2 of noise alone: ``draws`` measured sets made of the model as it stands (``base``: {condition:
+    features}) plus noise of the measured kind (discrepancy/null.py), each compared with the model as it
+    stands ("none") and refitted by every candidate's surrogate and runs ("refit": {effect: draws}; no new
+    model runs: the calibration's own runs, ``evaluated``, are all it needs).  A candidate's features its
+    runs lack count as in "none" (they add the same to both sides)."""
+    rng = np.random.default_rng(seed)
+    keys = [(c, name) for c in base for name in measured[c] if base[c] is not None and name in base[c]]
+    f0 = np.array([base[c][name] for c, name in keys])
+    sig0 = np.array([total_sigma(measured[c][name], base[c][name]) for c, name in keys])
+    w0 = np.array([FEATURES[name].weight for _, name in keys])
+    index = {k: i for i, k in enumerate(keys)}
+    noise = NULL.noise_draws(keys, measured, f0, rng, draws)
+    values = f0 + noise                                            # (draws, features)
+    chi_none = (w0 * (noise / sig0) ** 2).sum(axis=1)
+    refit = {}
+    for e in effects:
+        table = _prediction_table(e, evaluated[e.name], measured)
+        if table is None:
+            continue
+        tkeys, pred, sig, w = table
+        idx = [index.get(k) for k in tkeys]
+        keep = [j for j, i in enumerate(idx) if i is not None]
+        cols = np.array([idx[j] for j in keep])
+        P, S, W = pred[keep], sig[keep], w[keep]
+        rest = np.setdiff1d(np.arange(len(keys)), cols)
+        base_rest = (w0[rest] * (noise[:, rest] / sig0[rest]) ** 2).sum(axis=1)
+        z = (P[None, :, :] - values[:, cols, None]) / S[None, :, :]           # (draws, features, points)
+        total = np.nansum(W[None, :, None] * z ** 2, axis=1)                  # (draws, points)
+        total = np.where(np.isnan(P).any(axis=0)[None, :], np.inf, total)
+        refit[e.name] = np.minimum(total.min(axis=1) + base_rest, chi_none)
+    return {"none": chi_none, "refit": refit, "features": float(w0.sum()), "draws": draws}
+
+
+def leading_effect_test(null: dict, chi2_none: float, chi2_best: float) -> dict:
     """Is the drop in chi^2 that the best candidate of the library buys more than noise would buy?
 
     The statistic is the likelihood ratio of the leading effect against none, for Gaussian gaps
@@ -270,44 +318,16 @@ def leading_effect_test(effects, evaluated: dict, base: dict, measured: dict, ch
     omnibus chi^2 spreads a signal that sits in a few features over all of them, this one looks along
     the directions the library's effects move the features.  Its null distribution is not chi^2(1)
     (the best of several candidates is taken, an off value may sit at a bound, the surrogate is
-    nonlinear), so it is drawn: ``draws`` measured sets made of the model as it stands (``base``:
-    {condition: features}) plus Gaussian noise of each feature's stated sigma (features.compare's),
-    each refitted by every candidate's surrogate and runs (no new model runs: the calibration's own
-    runs, ``evaluated``, are all it needs).  p = (1 + #{Lambda_draw >= Lambda}) / (1 + draws).
-    Independent noise per feature is the null's assumption; benchmarks/gap_test.py measures the
-    false-alarm rate it gives on curves with a repeat's common scale factor."""
-    rng = np.random.default_rng(seed)
+    nonlinear, the noise of few repeats is not normal), so it is drawn (``null_draws``).
+    p = (1 + #{Lambda_draw >= Lambda}) / (1 + draws).  benchmarks/gap_test.py measures the false-alarm
+    rate it gives on measured sets it did not draw."""
     lam = max(chi2_none - chi2_best, 0.0)
-    cond_names = list(base)
-    # the noise-free model features and their sigmas, one vector over every (condition, feature)
-    keys = [(c, name) for c in cond_names for name in measured[c] if base[c] is not None and name in base[c]]
-    f0 = np.array([base[c][name] for c, name in keys])
-    sig0 = np.array([math.hypot(measured[c][name][1], MODEL_RELATIVE * abs(base[c][name])) for c, name in keys])
-    w0 = np.array([FEATURES[name].weight for _, name in keys])
-    index = {k: i for i, k in enumerate(keys)}
-    tables = [t for t in (_prediction_table(e, evaluated[e.name], measured) for e in effects) if t is not None]
-    noise = rng.standard_normal((draws, len(keys))) * sig0
-    values = f0 + noise                                            # (draws, features)
-    chi_none = (w0 * (noise / sig0) ** 2).sum(axis=1)
-    chi_best = np.full(draws, np.inf)
-    for tkeys, pred, sig, w in tables:
-        idx = [index.get(k) for k in tkeys]
-        keep = [j for j, i in enumerate(idx) if i is not None]
-        cols = np.array([idx[j] for j in keep])
-        P, S, W = pred[keep], sig[keep], w[keep]
-        # the features a candidate's runs lack count as in "no effect" (they add the same to both sides)
-        rest = np.setdiff1d(np.arange(len(keys)), cols)
-        base_rest = (w0[rest] * (noise[:, rest] / sig0[rest]) ** 2).sum(axis=1)
-        z = (P[None, :, :] - values[:, cols, None]) / S[None, :, :]           # (draws, features, points)
-        total = np.nansum(W[None, :, None] * z ** 2, axis=1)                  # (draws, points)
-        total = np.where(np.isnan(P).any(axis=0)[None, :], np.inf, total)
-        chi_best = np.minimum(chi_best, total.min(axis=1) + base_rest)
-    lam_null = np.maximum(chi_none - np.minimum(chi_best, chi_none), 0.0)
-    p = float((1 + np.sum(lam_null >= lam)) / (1 + draws))
+    chi_best = np.min(np.vstack([null["none"]] + list(null["refit"].values())), axis=0)
+    lam_null = np.maximum(null["none"] - chi_best, 0.0)
     return {"statistic": "likelihood ratio of the leading effect against none: chi2(no effect) - chi2(best)",
-            "lambda": lam, "p_value": p, "draws": draws,
+            "lambda": lam, "p_value": drawn_p(lam_null, lam), "draws": null["draws"],
             "null_quantiles": {f"p{round(100 * q)}": float(np.quantile(lam_null, q)) for q in (0.5, 0.9, 0.99)},
-            "null_chi2_no_effect_mean": float(chi_none.mean()), "features": float(w0.sum())}
+            "null_chi2_no_effect_mean": float(null["none"].mean()), "features": null["features"]}
 
 
 def _propose(effect, evaluated: list, measured: dict) -> float | None:
@@ -356,19 +376,36 @@ def _toward_feasible(effect, evaluated: list) -> list[float]:
 
 
 def runs_needed(n_conditions: int, n_effects: int, grid_points: int, max_effects: int = 1) -> int:
-    """Model runs planned: the model as it stands, every candidate's grid and the leaders' verifying runs;
+    """Model runs planned: the model as it stands and its scatter run, every candidate's grid and the leaders' verifying runs;
     with a second effect, the same again for the other candidates on top of the first, and the first's
     calibration again with the second in place."""
     def stage(k: int) -> int:
         return grid_points * k + REFINE * min(REFINE_TOP, k)
-    one = n_conditions * (1 + stage(n_effects))
+    one = n_conditions * (2 + stage(n_effects))      # + the model's scatter run (discrepancy/null.py)
     if max_effects < 2 or n_effects < 2:
         return one
     return one + n_conditions * (stage(n_effects - 1) + 1 + stage(1))
 
 
+def _with_model_scatter(conditions, model, measured: dict) -> tuple[dict, int]:
+    """Every condition's readings with the model's scatter (discrepancy/null.py), from the model as it
+    stands and a run with the time step alone shortened, in one batch; and the runs it cost beyond the
+    model as it stands (which the calibration runs anyway, then from the cache)."""
+    points = [(c, []) for c in conditions] + [(c, NULL.perturbed_overrides(model.config(c))) for c in conditions]
+    feats = model.evaluate(points, "model scatter")
+    out = {}
+    for c, f0, f1 in zip(conditions, feats[:len(conditions)], feats[len(conditions):]):
+        if f0 is None:
+            raise SimulationError(f"the model without any effect failed for condition {c.name}; see {model.cache}")
+        if f1 is None:
+            raise SimulationError(f"the model with a shorter time step ({NULL.perturbed_overrides(model.config(c))[0]}) "
+                                  f"failed for condition {c.name}, so its scatter is unknown; see {model.cache}")
+        out[c.name] = NULL.with_model_scatter(measured[c.name], NULL.model_scatter(f0, f1))
+    return out, len(conditions)
+
+
 def _calibrate(conditions, effects, model, measured: dict, fixed: list[str], grid_points: int,
-               label: str) -> tuple[list, list, dict]:
+               label: str, null_chi2: np.ndarray | None = None) -> tuple[list, list, dict]:
     """Calibrate every candidate on top of the ``fixed`` overrides (none, or a first effect at its value).
 
     Returns the features of the model with ``fixed`` alone per condition (None where a run failed),
@@ -430,7 +467,7 @@ def _calibrate(conditions, effects, model, measured: dict, fixed: list[str], gri
         ranking.append({"name": e.name, "parameters": {e.key: {"value": value, "unit": e.unit}},
                         "chi2": s, "gap_norm": gap_norm(gaps),
                         "runs": runs_used, "values_run": sorted(v for v, _ in evaluated[e.name]),
-                        "p_value": significant(gaps)[1]})
+                        "p_value": significant(gaps, null_chi2)[1]})
     return base, ranking, candidates, evaluated
 
 
@@ -473,6 +510,7 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
     None: its default, 0: no search)."""
     from discrepancy import next_test as NT
     measured = {c.name: measured_features(c.curves, c.summary, model.config(c)) for c in conditions}
+    measured, scatter_runs = _with_model_scatter(conditions, model, measured)
     progress(f"discrepancy: {len(conditions)} condition(s), {len(effects)} candidate(s), "
              f"{runs_needed(len(conditions), len(effects), grid_points, max_effects)} model runs planned "
              f"(and up to {2 * FEASIBLE_HALVINGS} more a candidate and condition where grid values fail)")
@@ -482,13 +520,17 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
         if f is None:
             raise SimulationError(f"the model without any effect failed for condition {c.name}; see {model.cache}")
     gaps_before = {c.name: compare(measured[c.name], f) for c, f in zip(conditions, base)}
-    sig_before, p_before = significant(gaps_before)
+    base_by_cond = {c.name: f for c, f in zip(conditions, base)}
+    null = null_draws(effects, evaluated, base_by_cond, measured)
+    sig_before, p_before = significant(gaps_before, null["none"])
     s0, n = chi2(gaps_before)
+    for r in ranking1:
+        if r["name"] in null["refit"] and math.isfinite(r["chi2"]):
+            r["p_value"] = drawn_p(null["refit"][r["name"]], r["chi2"])
     ranking = _ranked([{"name": "no effect", "parameters": {}, "chi2": s0, "gap_norm": gap_norm(gaps_before),
                         "runs": len(conditions), "p_value": p_before}], ranking1, 1, n)
     best_chi2 = min((r["chi2"] for r in ranking1 if math.isfinite(r["chi2"])), default=s0)
-    base_by_cond = {c.name: f for c, f in zip(conditions, base)}
-    lr = leading_effect_test(effects, evaluated, base_by_cond, measured, s0, best_chi2)
+    lr = leading_effect_test(null, s0, best_chi2)
     result = {"measured": measured, "gap_before": gaps_before, "gap_norm_before": gap_norm(gaps_before),
               "p_value_before": p_before, "gap_test": {"omnibus_chi2_p": p_before, "leading_effect": lr,
                                                        "alpha_each": ALPHA},
@@ -512,7 +554,7 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
             verdict, reason = "unexplained", "no candidate could be calibrated"
         else:
             first, value, gaps1 = candidates[best_r["name"]]
-            sig_after, p_after = significant(gaps1)
+            sig_after, p_after = significant(gaps1, null["refit"].get(first.name))
             result["best_candidate"] = first.name
             result["margins"] = {"vs_no_effect": d_none, "vs_runner_up": d_runner,
                                  "required_vs_no_effect": MARGIN_NONE, "required_vs_runner_up": MARGIN_RUNNER}
@@ -544,7 +586,7 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
                     progress(f"discrepancy: {first.name} = {value:.4g} leaves a significant gap (p = {p_after:.3g}): "
                              f"a second effect on top of it, {len(others)} candidate(s)")
                     second = _second_effect(conditions, others, model, measured, first, value, best_r,
-                                            grid_points, n, runner_name)
+                                            grid_points, n, runner_name, null["refit"].get(first.name))
                     result["second_stage"] = second["stage"]
                     reason += "; " + second["reason"]
                     if second["named"] is not None:
@@ -570,7 +612,8 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
     result["next_test"] = nxt
     extra_runs += nxt["runs"] if nxt else 0
     result["runs_beyond_the_first_stage"] = {"intervals, not_excluded and next_test": extra_runs,
-                                             "first_stage": sum(r.get("runs", 0) for r in ranking1) + len(conditions)}
+                                             "first_stage": sum(r.get("runs", 0) for r in ranking1) + len(conditions)
+                                             + scatter_runs}
     result.update({"verdict": verdict, "reason": reason, "named_effect": named[0] if named else None,
                    "named_effects": named, "parameters": parameters,
                    "gap_after": gaps_after, "gap_norm_after": gap_norm(gaps_after)})
@@ -581,13 +624,13 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
 
 
 def _second_effect(conditions, others, model, measured, first, value, first_row, grid_points, n,
-                   must_be: str | None = None) -> dict:
+                   must_be: str | None = None, null_chi2: np.ndarray | None = None) -> dict:
     """Forward selection, one step: every other candidate calibrated on top of the first at its value,
     ranked with k = 2 against the first alone (k = 1), and named by the same rule: it must beat the
     first alone by MARGIN_NONE and the runner-up by MARGIN_RUNNER, and leave no significant gap;
     when the first did not beat its own runner-up, the second must be that runner-up (``must_be``)."""
     _, rows, cand2, evaluated2 = _calibrate(conditions, others, model, measured, first.overrides(value), grid_points,
-                                "second effect+calibration")
+                                            "second effect+calibration", null_chi2)
     alone = f"{first.name} alone"
     ranking2 = _ranked([{**first_row, "name": alone, "k": 1}], rows, 2, n)
     best2, d_alone, d_runner2 = _lead(ranking2, alone)
@@ -613,7 +656,9 @@ def _second_effect(conditions, others, model, measured, first, value, first_row,
     if first.name in refit and chi2(refit[first.name][2])[0] < chi2(gaps2)[0]:
         _, v1, gaps2 = refit[first.name]
     stage["refit"] = {"effect": first.name, "value_before": value, "value_after": v1, "chi2_after": chi2(gaps2)[0]}
-    sig2, p2 = significant(gaps2)
+    # the pair's remaining gap against the first's refit to noise draws: one parameter fewer than the pair
+    # had, so a little lenient (a fit of two takes about one more unit of chi^2 off noise than a fit of one)
+    sig2, p2 = significant(gaps2, null_chi2)
     if sig2:
         return {"stage": stage, "named": None,
                 "reason": f"with {e2.name} added the gap is still significant (p = {p2:.3g} < {ALPHA})"}

@@ -19,6 +19,7 @@ import pytest
 from conftest import PY, ROOT
 from ccpj import config as C
 from discrepancy import effects as EF
+from discrepancy import null as NULL
 
 BASE = ROOT / "tests" / "data" / "discrepancy_base.toml"
 CONDITIONS = ["a40:bead.cone_angle_deg=40", "a90:bead.cone_angle_deg=90"]
@@ -244,6 +245,11 @@ class FormulaModel:
     effects apart (friction moves the damping, the modulus the stiffness at both angles, the edge radius
     the 90 deg stiffness most)."""
     KEYS = {"friction.bead_bead": "mu", "bead.youngs_modulus_GPa": "E", "bead.edge_radius_mm": "rp"}
+    # the formulas stand in for a DEM whose features scatter by 3 % (what the workflow measures from a run
+    # at a shorter time step, discrepancy/null.py): the run at a shorter step moves every feature by
+    # 3 % sqrt(2) / 1.4826, so that the workflow's robust pooled estimate, 1.4826 median |change| / sqrt(2),
+    # reads 3 %.  (Until issue 34 the workflow took a fixed 3 %; these cases were designed at it.)
+    SCATTER = 0.03
 
     def __init__(self, base_overrides=()):
         self.base = list(base_overrides)
@@ -266,7 +272,13 @@ class FormulaModel:
                 "residual_displacement_mm": 0.05 + 0.2 * rp, "W_D_J": 0.001 * (1 + 2 * mu + 0.5 * lg)}
 
     def evaluate(self, points, label="model"):
-        return [self.features(c, list(o)) for c, o in points]
+        out = []
+        for c, o in points:
+            f = self.features(c, list(o))
+            if C.get(self.config(c, list(o)), "numerics.timestep_safety") != 0.7:
+                f = {k: v * (1 + math.sqrt(2) * self.SCATTER / NULL.ROBUST_SIGMA) for k, v in f.items()}
+            out.append(f)
+        return out
 
 
 def formula_conditions(hidden, scale=None):
@@ -392,12 +404,11 @@ def test_the_leading_effects_likelihood_ratio_sees_what_the_omnibus_chi2_spreads
 
 def test_the_gap_tests_false_alarm_rate_on_noise_of_the_model_itself():
     """Noise-only data (the model as it stands plus Gaussian noise of the stated sigmas: the summary's 2 %
-    and the model's reproducibility in quadrature, as features.compare divides by; 40 draws): the
+    and the model's scatter, 3 %, in quadrature, as features.compare divides by; 40 draws): the
     workflow flags a discrepancy in at most 2 ALPHA of them on average (two tests, each at ALPHA); 40
     draws cannot show 2 %, so the bound asserted is 3 of 40 (7.5 %; binomial p of 4 or more at 2 %: 4.6 %).
     The null's own check: its median drop of chi^2 sits near what one parameter buys, below 2."""
     from discrepancy import workflow as W
-    from discrepancy.features import MODEL_RELATIVE
     rng = np.random.default_rng(5)
     truth = FormulaModel([])
     flagged, medians = 0, []
@@ -405,7 +416,7 @@ def test_the_gap_tests_false_alarm_rate_on_noise_of_the_model_itself():
         conds = formula_conditions([])
         for c in conds:
             f = truth.features(c, [])
-            total = math.hypot(0.02, MODEL_RELATIVE)
+            total = math.hypot(0.02, FormulaModel.SCATTER)
             c.summary = {k: (v + total * abs(v) * rng.standard_normal(), 0.02 * abs(v)) for k, v in f.items()}
         res = W.run(conds, EF.select(FORMULA_EFFECTS), FormulaModel(), progress=lambda m: None)
         flagged += res["verdict"] != "no significant discrepancy"

@@ -1,0 +1,76 @@
+"""What noise alone would do to the gap: the model's own scatter, and noise draws of the measured kind.
+
+The workflow's gap tests ask whether a gap is more than noise.  Their null distributions are drawn, not
+read from chi^2 tables, because the noise of a mean of few repeats is neither normal nor independent
+across features (features.py, the uncertainty note):
+
+* **The model's scatter** (``model_scatter``): every condition is run once more with the time step alone
+  made PERTURB_TIMESTEP as long (numerics.timestep_safety), a change that should change nothing.  Each
+  feature's |change| / sqrt(2) is one draw of the model's scatter (two runs, each with its own); pooled
+  over the condition's features by a robust 1.4826 median of |change| / |value| / sqrt(2), and each
+  feature gets the larger of its own and the pooled (one pair is a poor estimate of one feature's
+  scatter, the pool a poor one of a feature that is far more sensitive than the rest: the unloading
+  stiffness on the reduced beam moved 6 % where most features moved 0.1-0.9 %).
+* **Noise draws** (``noise_draws``), each the noise of one measured set of the model itself:
+  - a feature measured as the mean of n >= 2 repeats: a random combination of the repeats' own
+    deviations from their mean, sum_j g_j d_j / sqrt((n - 1) n) with g_j ~ N(0, 1) shared by every
+    feature of the condition (so that a repeat's common force scale moves them together, as it did),
+    times c with c^2 ~ (n - 1) / chi^2_(n-1), one per condition and draw (n repeats give the scatter's
+    size with n - 1 degrees of freedom: c makes each feature's draw over the measured sigma follow
+    Student's t with n - 1, as the measured z does), plus independent normal noise that makes up a
+    sigma raised by its floor;
+  - any other (a summary's std, a single curve's 5 %): independent normal noise of its sigma;
+  - the model's scatter, independent normal noise of model_relative x |value|.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+PERTURB_TIMESTEP = 6.0 / 7.0    # 0.7 -> 0.6 at the default safety factor
+ROBUST_SIGMA = 1.4826           # median absolute value -> sigma for a normal distribution
+
+
+def perturbed_overrides(cfg: dict) -> list[str]:
+    """The overrides of the run that measures the model's scatter for a condition of configuration ``cfg``."""
+    from ccpj import config as C
+    return [f"numerics.timestep_safety={PERTURB_TIMESTEP * C.get(cfg, 'numerics.timestep_safety'):.6g}"]
+
+
+def model_scatter(base: dict, perturbed: dict) -> dict:
+    """feature -> the model's relative scatter (module note), from a condition's run and its perturbed run."""
+    rel = {name: abs(perturbed[name] - v) / abs(v) / math.sqrt(2.0)
+           for name, v in base.items() if name in perturbed and v != 0 and math.isfinite(perturbed[name])}
+    pooled = ROBUST_SIGMA * float(np.median(list(rel.values()))) if rel else 0.0
+    return {name: max(rel.get(name, 0.0), pooled) for name in base}
+
+
+def with_model_scatter(measured: dict, scatter: dict) -> dict:
+    """A condition's readings with the model's relative scatter filled in."""
+    return {name: r._replace(model_relative=float(scatter.get(name, 0.0))) for name, r in measured.items()}
+
+
+def noise_draws(keys: list, measured: dict, values: np.ndarray, rng, draws: int) -> np.ndarray:
+    """(draws, len(keys)) noise of measured sets of the model (module note).  ``keys``: (condition, feature)
+    pairs; ``values``: the model's value of each (its scatter is relative to it)."""
+    out = np.zeros((draws, len(keys)))
+    by_condition: dict = {}
+    for i, (c, name) in enumerate(keys):
+        by_condition.setdefault(c, []).append(i)
+    for c, idx in by_condition.items():
+        n = max((len(measured[c][keys[i][1]][3]) for i in idx), default=0)
+        g = rng.standard_normal((draws, n)) if n >= 2 else None
+        scale = np.sqrt((n - 1) / rng.chisquare(n - 1, draws)) if n >= 2 else None
+        for i in idx:
+            r = measured[c][keys[i][1]]
+            dev = np.asarray(r[3], dtype=float)
+            white = r[1]
+            if g is not None and len(dev) == n:
+                repeats = scale * (g @ dev) / math.sqrt((n - 1) * n)
+                # the part of the sigma its floor added beyond the repeats' own standard error
+                white = math.sqrt(max(r[1] ** 2 - float(dev @ dev) / ((n - 1) * n), 0.0))
+                out[:, i] += repeats
+            out[:, i] += white * rng.standard_normal(draws)
+            out[:, i] += r[2] * abs(values[i]) * rng.standard_normal(draws)
+    return out
