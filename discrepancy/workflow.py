@@ -173,16 +173,28 @@ def chi2_profile(effect, evaluated: list, measured: dict) -> tuple[np.ndarray, n
     return _dense_values(effect), total
 
 
-def interval(effect, evaluated: list, measured: dict, value: float, level: float = 1 - ALPHA) -> dict | None:
+def rejection_delta(null: dict | None, name: str, level: float = 1 - ALPHA) -> float:
+    """How far above its least a candidate's chi^2 must rise before the data reject a value of its key: the
+    ``level`` quantile of what its fit takes off noise alone (the profile likelihood ratio at the true
+    value, drawn: ``null_draws``; a parametric bootstrap of it); chi^2_1(level) (6.63 at 99 %) without
+    draws.  With independent normal noise the two agree; with a repeat's common scale and three repeats'
+    Student-t the drawn one is wider, and the interval keeps its coverage."""
+    if null is not None and name in null["refit"]:
+        return float(np.quantile(null["none"] - null["refit"][name], level))
+    return float(stats.chi2.ppf(level, 1))
+
+
+def interval(effect, evaluated: list, measured: dict, value: float, level: float = 1 - ALPHA,
+             null: dict | None = None) -> dict | None:
     """The values of the key that the data cannot reject at the workflow's level: where the surrogate's
-    chi^2 is within chi^2_1(level) of its least (the profile likelihood's interval for one parameter; 6.63
-    at 99 %), the connected stretch that holds ``value``.  An end at the key's bound is the bound (the data
-    do not close it there)."""
+    chi^2 is within ``rejection_delta`` of its least (the profile likelihood's interval for one parameter),
+    the connected stretch that holds ``value``.  An end at the key's bound is the bound (the data do not
+    close it there)."""
     prof = chi2_profile(effect, evaluated, measured)
     if prof is None:
         return None
     v, total = prof
-    delta = float(stats.chi2.ppf(level, 1))
+    delta = rejection_delta(null, effect.name, level)
     inside = total <= total.min() + delta
     j = int(np.argmin(np.abs(np.log(v / value) if effect.log_scale else v - value)))
     if not inside[j]:
@@ -218,22 +230,22 @@ NOT_EXCLUDED_REACH = 0.1   # of an effect's span (its scale): how far from its o
 
 
 def not_excluded(effects, evaluated: dict, base: dict, reference: dict, measured: dict, offs: dict,
-                 level: float = 1 - ALPHA) -> list[dict]:
+                 level: float = 1 - ALPHA, null: dict | None = None) -> list[dict]:
     """The effects the data cannot rule out on top of the named model (``reference``: {condition:
     {feature: model value}}, the model as it stands when nothing is named).
 
     Each candidate's first-stage runs say how it moves every feature from the model as it stands
     (``base``); added to the reference, that change (superposition: no new runs) gives the chi^2 of the
     reference with the candidate at each value along its key.  The values within chi^2_1(level) of the
-    least of those are the ones the data cannot reject; a candidate is listed when they reach at least
+    least of those (``rejection_delta``) are the ones the data cannot reject; a candidate is listed when they reach at least
     NOT_EXCLUDED_REACH of its span away from its off value.  Superposition is a first-order reading: each
     listed range gets a run at its far end (see ``check_not_excluded``)."""
-    delta = float(stats.chi2.ppf(level, 1))
     out = []
     for e in effects:
         table = _prediction_table(e, evaluated[e.name], measured)
         if table is None:
             continue
+        delta = rejection_delta(null, e.name, level)
         keys, pred, sig, w = table
         keep = [j for j, (c, f) in enumerate(keys) if f in reference.get(c, {}) and base.get(c) and f in base[c]]
         if not keep:
@@ -567,7 +579,7 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
                     verdict, reason = "unexplained", lead
                 else:
                     verdict, named, parameters, gaps_after = "explained", [first.name], _parameter(first, value), gaps1
-                    iv = interval(first, evaluated[first.name], measured, value)
+                    iv = interval(first, evaluated[first.name], measured, value, null=null)
                     if iv is not None:
                         iv["check_runs"] = check_interval(first, iv, conditions, model, measured, [], "interval")
                         parameters[first.key].update(iv)
@@ -586,7 +598,7 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
                     progress(f"discrepancy: {first.name} = {value:.4g} leaves a significant gap (p = {p_after:.3g}): "
                              f"a second effect on top of it, {len(others)} candidate(s)")
                     second = _second_effect(conditions, others, model, measured, first, value, best_r,
-                                            grid_points, n, runner_name, null["refit"].get(first.name))
+                                            grid_points, n, runner_name, null)
                     result["second_stage"] = second["stage"]
                     reason += "; " + second["reason"]
                     if second["named"] is not None:
@@ -603,7 +615,7 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
     by_key = {e.key: e for e in effects}
     fixed = [o for key, p in parameters.items() if key in by_key for o in by_key[key].overrides(p["value"])]
     listed = not_excluded([e for e in effects if e.name not in named], evaluated, base_by_cond, reference,
-                          measured, offs)
+                          measured, offs, null=null)
     extra_runs = check_not_excluded(listed, effects, conditions, model, measured, fixed)
     extra_runs += sum(len(p.get("check_runs", {})) * len(conditions) for p in parameters.values())
     result["not_excluded"] = listed
@@ -624,11 +636,12 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
 
 
 def _second_effect(conditions, others, model, measured, first, value, first_row, grid_points, n,
-                   must_be: str | None = None, null_chi2: np.ndarray | None = None) -> dict:
+                   must_be: str | None = None, null: dict | None = None) -> dict:
     """Forward selection, one step: every other candidate calibrated on top of the first at its value,
     ranked with k = 2 against the first alone (k = 1), and named by the same rule: it must beat the
     first alone by MARGIN_NONE and the runner-up by MARGIN_RUNNER, and leave no significant gap;
     when the first did not beat its own runner-up, the second must be that runner-up (``must_be``)."""
+    null_chi2 = null["refit"].get(first.name) if null else None
     _, rows, cand2, evaluated2 = _calibrate(conditions, others, model, measured, first.overrides(value), grid_points,
                                             "second effect+calibration", null_chi2)
     alone = f"{first.name} alone"
@@ -667,7 +680,7 @@ def _second_effect(conditions, others, model, measured, first, value, first_row,
     intervals = {}
     for e, v, ev, fixed in ((e2, v2, evaluated2[e2.name], first.overrides(v1)),
                             (first, v1, evaluated_refit[first.name], e2.overrides(v2))):
-        iv = interval(e, ev, measured, v)
+        iv = interval(e, ev, measured, v, null=null)
         if iv is not None:
             iv["check_runs"] = check_interval(e, iv, conditions, model, measured, fixed, "interval")
             intervals[e.key] = iv
