@@ -82,14 +82,16 @@ def before_issue_34_p(res: dict) -> float:
     chi^2 table, with each repeat-measured feature's sigma the repeats' own scatter (not the standard error
     of their mean) and a fixed 3 % of the model's value in quadrature."""
     from scipy import stats
-    from discrepancy.features import FEATURES, REPEAT_FLOOR_RELATIVE
+    from discrepancy.features import FEATURES
     s = n = 0.0
     for c, per in res["gap_before"].items():
         for name, g in per.items():
-            value, sigma, _, deviations = res["measured"][c][name]
+            reading = res["measured"][c][name]
+            value, sigma, deviations = reading[0], reading[1], reading[5]
             if len(deviations) >= 2:
+                # the repeats' scatter, at least 1 % of the value and the feature's floor, as it was
                 d = np.asarray(deviations)
-                sigma = max(float(np.std(d, ddof=1)), REPEAT_FLOOR_RELATIVE * abs(value), FEATURES[name].floor)
+                sigma = max(float(np.std(d, ddof=1)), 0.01 * abs(value), FEATURES[name].floor)
             sigma = math.hypot(sigma, 0.03 * abs(g["model"]))
             s += g["weight"] * ((g["model"] - value) / sigma) ** 2
             n += g["weight"]

@@ -15,33 +15,45 @@ of one curve, strongly correlated).  The model's curve is read at the travels
 of the condition's first measured record before any of this (read_as), so
 that both sides are sampled alike.
 
-Uncertainty of a measured feature (its sigma), the first that applies:
-* the standard error of the repeats' mean, s / sqrt(n) (s their standard
-  deviation, ddof = 1, n >= 2): the model predicts the nominal beam, and the
-  mean of n repeats scatters about it by that much.  Until issue 34 this was s
-  itself (a prediction interval for one more beam), which made a fit to
-  noise-only data give chi^2 about a third of its degrees of freedom;
-* the std of summary.csv (the uncertainty of the value it gives);
-* DEFAULT_RELATIVE (5 %) of the value: the seed's repeats scatter by about that
-  much (the shaded bands of Figs. S2, S8, S39; the seed prints no number);
-each at least its FLOOR (a load cell's 0.02 N, an encoder's 0.05 mm, 0.02 on
-the loss factor).  Three repeats give s with two degrees of freedom, and a
-repeat's common force scale moves every force feature together: z is then
-neither normal nor independent across features, so the workflow draws its
-tests' null distributions from the repeats' own deviations (``Reading.deviations``,
-discrepancy/null.py) instead of reading chi^2 tables.
+Uncertainty of a measured feature.  The noise of a mean of repeats has two
+parts (issue 34), and chi^2 treats them as a covariance, not as independent z's:
+* **a repeat's common force scale** (a load cell's calibration, one beam
+  stiffer than the next): every feature with a force in its unit (N, N/mm, MPa,
+  J; ``FORCE_UNITS``) moves by the same fraction a_j in repeat j, and the mean
+  by their mean.  a_j is the repeat's weighted mean relative deviation over
+  those features; ``Reading.scale_sigma`` = sqrt(sum a_j^2 / ((n - 1) n)), the
+  standard error of the mean's scale, one per condition.  Counted as one
+  direction, sigma_s^2 g g^T with g the measured values of the force features
+  (``chi2_rows``, Woodbury):
+      chi^2 = sum w z^2 - (sum w z h)^2 / (1 / sigma_s^2 + sum w h^2),
+  z = gap / sigma and h = g / sigma.  Independent z's counted that one
+  direction once per force feature, so that three repeats' scatter of the scale
+  (Student's t with 2 degrees of freedom) made a fit to noise-only data either
+  often wrong (sigma the standard error: a false alarm in 2 of 13 noise-only
+  sets) or blind (the t's tail drawn: a friction of 0.221 against 0.15 not
+  seen);
+* **the rest, independent per feature** (``Reading.sigma``), the first that
+  applies: the standard error of the mean of the repeats' deviations with their
+  own scale taken out, max(s, p |value|) / sqrt(n) (s: ddof = 1; p: the
+  condition's pooled relative s, the median over its features of s / |value|
+  over the median of chi_(n-1) / sqrt(n - 1), so that a feature whose few
+  repeats happen to agree is not trusted beyond its neighbours; until issue 34
+  the repeats' whole scatter, floored at 1 % of the value, a prediction interval
+  for one more beam, which made a fit to noise-only data give chi^2 about a
+  third of its degrees of freedom); the std of summary.csv; DEFAULT_RELATIVE (5 %) of the
+  value (the seed's repeats scatter by about that much: the shaded bands of
+  Figs. S2, S8, S39; it prints no number); each at least its FLOOR (a load
+  cell's 0.02 N, an encoder's 0.05 mm, 0.02 on the loss factor).
 
 The model's own scatter, ``Reading.model_relative`` (relative to the model's
-value, added in quadrature): measured by the workflow for each condition as
-the change of every feature when the time step alone is made 6/7 as long
-(numerics.timestep_safety; a change that should change nothing): max of the
-feature's own |change| / sqrt(2) and the condition's robust pooled
-1.4826 median(|change| / |value|) / sqrt(2) (discrepancy/null.py,
-model_scatter).  Until issue 34 this was a fixed 3 % (the tolerance issue 10
-set for halving the speed or the step); on the reduced beam the measured change
-is 0.1-0.9 % on most features, 6 % on the unloading stiffness.  It is the
-scatter of the model at its resolution, not its resolution's bias, which is
-part of what a calibration at that resolution absorbs (docs/guide.md).
+value, added to the independent part in quadrature): measured by the workflow
+for each condition as the change of every feature when the time step alone is
+made 6/7 as long (discrepancy/null.py).  Until issue 34 this was a fixed 3 %
+(the tolerance issue 10 set for halving the speed or the step); on the reduced
+beam the measured change is 0.1-0.9 % on most features, 6 % on the unloading
+stiffness.  It is the scatter of the model at its resolution, not its
+resolution's bias, which is part of what a calibration at that resolution
+absorbs (docs/guide.md).
 """
 from __future__ import annotations
 
@@ -50,6 +62,7 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
+from scipy import stats
 
 from ccpj import config as C
 from ccpj import metrics as M
@@ -57,15 +70,21 @@ from ccpj.metrics import Curve
 
 GRID = tuple(round(0.1 * i, 1) for i in range(1, 11))
 DEFAULT_RELATIVE = 0.05
-REPEAT_FLOOR_RELATIVE = 0.01
+
+
+FORCE_UNITS = ("N", "N/mm", "MPa", "J")
 
 
 class Reading(NamedTuple):
-    """A measured feature: its value, its sigma (module note), the model's relative scatter (filled in by
-    the workflow once measured; 0 until then) and, for a mean of repeats, each repeat's deviation from it."""
+    """A measured feature (module note): its value; its independent sigma; the model's relative scatter
+    (filled in by the workflow once measured; 0 until then); its part in the condition's common force scale
+    (g: the value for a force feature of a mean of repeats, else 0) and that scale's standard error
+    (sigma_s, relative, the condition's); each repeat's deviation from the mean."""
     value: float
     sigma: float
     model_relative: float = 0.0
+    scale: float = 0.0
+    scale_sigma: float = 0.0
     deviations: tuple = ()
 
 
@@ -177,24 +196,45 @@ def read_as(model: Curve, measured: Curve) -> Curve:
 
 
 def measured_features(curves: list[Curve], summary: dict, cfg: dict) -> dict:
-    """feature -> Reading of a measured condition; the summary's value wins for the quantities it gives."""
+    """feature -> Reading of a measured condition (module note); the summary's value wins for the
+    quantities it gives."""
     per_curve = [curve_features(c, cfg) for c in curves]
+    n = len(per_curve)
+    repeated = {name: np.array([p[name] for p in per_curve]) for name in FEATURES
+                if name not in summary and n >= 2 and all(name in p for p in per_curve)}
+    # each repeat's common force scale: its weighted mean relative deviation over the force features
+    forces = [name for name, v in repeated.items() if FEATURES[name].unit in FORCE_UNITS and v.mean() != 0]
+    if forces:
+        w = np.array([FEATURES[name].weight for name in forces])
+        rel = np.array([(repeated[name] - repeated[name].mean()) / repeated[name].mean() for name in forces])
+        a = (w[:, None] * rel).sum(axis=0) / w.sum()                 # (repeats,)
+        scale_sigma = float(math.sqrt((a ** 2).sum() / ((n - 1) * n)))
+    else:
+        a, scale_sigma = np.zeros(n), 0.0
+    # each feature's own scatter (its repeats' scale taken out), and the condition's pooled relative one
+    own = {name: v - v.mean() - (a * v.mean() if name in forces else 0.0) for name, v in repeated.items()}
+    spread = {name: float(np.std(d, ddof=1)) for name, d in own.items()}
+    relative = [spread[name] / abs(v.mean()) for name, v in repeated.items() if v.mean() != 0]
+    pooled = float(np.median(relative)) / math.sqrt(stats.chi2.ppf(0.5, n - 1) / (n - 1)) if relative else 0.0
     out = {}
     for name, feat in FEATURES.items():
-        vals = [p[name] for p in per_curve if name in p]
-        deviations = ()
+        if name in repeated:
+            vals = repeated[name]
+            value = float(vals.mean())
+            scale = value if name in forces else 0.0
+            sigma = max(spread[name], pooled * abs(value)) / math.sqrt(n)
+            out[name] = Reading(value, max(sigma, feat.floor), 0.0, scale, scale_sigma if scale else 0.0,
+                                tuple(float(d) for d in vals - value))
+            continue
         if name in summary:
             value, std = summary[name]
             sigma = std if math.isfinite(std) and std > 0 else DEFAULT_RELATIVE * abs(value)
-        elif len(vals) >= 2:
-            value = float(np.mean(vals))
-            sigma = max(float(np.std(vals, ddof=1)), REPEAT_FLOOR_RELATIVE * abs(value)) / math.sqrt(len(vals))
-            deviations = tuple(float(v - value) for v in vals)
-        elif len(vals) == 1:
-            value, sigma = vals[0], DEFAULT_RELATIVE * abs(vals[0])
         else:
-            continue
-        out[name] = Reading(value, max(sigma, feat.floor), 0.0, deviations)
+            vals = [p[name] for p in per_curve if name in p]
+            if not vals:
+                continue
+            value, sigma = vals[0], DEFAULT_RELATIVE * abs(vals[0])
+        out[name] = Reading(value, max(sigma, feat.floor))
     return out
 
 
@@ -207,17 +247,43 @@ def compare(measured: dict, model: dict) -> dict:
         sigma = float(total_sigma(reading, model[name]))
         diff = model[name] - reading[0]
         out[name] = {"measured": reading[0], "model": model[name], "difference": diff, "sigma": sigma,
-                     "z": diff / sigma, "weight": FEATURES[name].weight}
+                     "z": diff / sigma, "weight": FEATURES[name].weight,
+                     "scale_h": reading[3] / sigma, "scale_sigma": reading[4]}
     return out
 
 
+def chi2_rows(z, w, h, groups, scale_sigma) -> np.ndarray:
+    """chi^2 of z's whose first axis runs over features (module note): sum w z^2 less, for each group
+    (condition) with a common force scale, (sum w z h)^2 / (1 / sigma_s^2 + sum w h^2).  ``z``, ``h``:
+    arrays of the same shape (features, ...) (``h`` may be (features,)); ``w``, ``groups``: (features,);
+    ``scale_sigma``: {group: sigma_s}.  nan z's count nothing."""
+    z = np.asarray(z, dtype=float)
+    shape = (-1,) + (1,) * (z.ndim - 1)
+    w = np.asarray(w, dtype=float).reshape(shape)
+    h = np.broadcast_to(np.asarray(h, dtype=float).reshape(shape) if np.ndim(h) == 1 else h, z.shape)
+    total = np.nansum(w * z ** 2, axis=0)
+    groups = np.asarray(groups)
+    for g, s in scale_sigma.items():
+        m = groups == g
+        if s <= 0 or not m.any():
+            continue
+        a = np.nansum(w[m] * z[m] * h[m], axis=0)
+        b = np.nansum(w[m] * h[m] ** 2, axis=0)
+        total = total - a ** 2 / (1.0 / s ** 2 + b)
+    return total
+
+
 def chi2(gaps: dict) -> tuple[float, float]:
-    """(weighted sum of z^2, weighted number of features) over {condition: compare(...)}."""
+    """(chi^2 with each condition's common force scale counted once (``chi2_rows``), weighted number of
+    features) over {condition: compare(...)}."""
     s = n = 0.0
     for per in gaps.values():
-        for g in per.values():
-            s += g["weight"] * g["z"] ** 2
-            n += g["weight"]
+        if not per:
+            continue
+        gs = list(per.values())
+        s += float(chi2_rows([g["z"] for g in gs], [g["weight"] for g in gs], [g.get("scale_h", 0.0) for g in gs],
+                             [0] * len(gs), {0: max(g.get("scale_sigma", 0.0) for g in gs)}))
+        n += sum(g["weight"] for g in gs)
     return s, n
 
 

@@ -11,16 +11,14 @@ across features (features.py, the uncertainty note):
   feature gets the larger of its own and the pooled (one pair is a poor estimate of one feature's
   scatter, the pool a poor one of a feature that is far more sensitive than the rest: the unloading
   stiffness on the reduced beam moved 6 % where most features moved 0.1-0.9 %).
-* **Noise draws** (``noise_draws``), each the noise of one measured set of the model itself:
-  - a feature measured as the mean of n >= 2 repeats: a random combination of the repeats' own
-    deviations from their mean, sum_j g_j d_j / sqrt((n - 1) n) with g_j ~ N(0, 1) shared by every
-    feature of the condition (so that a repeat's common force scale moves them together, as it did),
-    times c with c^2 ~ (n - 1) / chi^2_(n-1), one per condition and draw (n repeats give the scatter's
-    size with n - 1 degrees of freedom: c makes each feature's draw over the measured sigma follow
-    Student's t with n - 1, as the measured z does), plus independent normal noise that makes up a
-    sigma raised by its floor;
-  - any other (a summary's std, a single curve's 5 %): independent normal noise of its sigma;
-  - the model's scatter, independent normal noise of model_relative x |value|.
+* **Noise draws** (``noise_draws``), each the noise of one measured set of the model itself, of the kind
+  features.py's chi^2 assumes:
+  - a condition's common force scale: sigma_s x t x g, one t per condition and draw, Student's t with
+    n - 1 degrees of freedom for a mean of n repeats (their scatter of the scale is known to n - 1
+    degrees of freedom only, so the measured scale error over sigma_s is such a t; three repeats give
+    t_2, whose tail is long: 2 % of its draws lie beyond +-7);
+  - each feature's independent part, normal noise of its sigma;
+  - the model's scatter, normal noise of model_relative x |value|.
 """
 from __future__ import annotations
 
@@ -55,22 +53,14 @@ def noise_draws(keys: list, measured: dict, values: np.ndarray, rng, draws: int)
     """(draws, len(keys)) noise of measured sets of the model (module note).  ``keys``: (condition, feature)
     pairs; ``values``: the model's value of each (its scatter is relative to it)."""
     out = np.zeros((draws, len(keys)))
-    by_condition: dict = {}
+    scale = {}
+    for c in {c for c, _ in keys}:
+        readings = measured[c].values()
+        s = max((r[4] for r in readings), default=0.0)
+        n = max((len(r[5]) for r in readings), default=0)
+        scale[c] = s * rng.standard_t(n - 1, draws) if s > 0 and n >= 2 else np.zeros(draws)
     for i, (c, name) in enumerate(keys):
-        by_condition.setdefault(c, []).append(i)
-    for c, idx in by_condition.items():
-        n = max((len(measured[c][keys[i][1]][3]) for i in idx), default=0)
-        g = rng.standard_normal((draws, n)) if n >= 2 else None
-        scale = np.sqrt((n - 1) / rng.chisquare(n - 1, draws)) if n >= 2 else None
-        for i in idx:
-            r = measured[c][keys[i][1]]
-            dev = np.asarray(r[3], dtype=float)
-            white = r[1]
-            if g is not None and len(dev) == n:
-                repeats = scale * (g @ dev) / math.sqrt((n - 1) * n)
-                # the part of the sigma its floor added beyond the repeats' own standard error
-                white = math.sqrt(max(r[1] ** 2 - float(dev @ dev) / ((n - 1) * n), 0.0))
-                out[:, i] += repeats
-            out[:, i] += white * rng.standard_normal(draws)
-            out[:, i] += r[2] * abs(values[i]) * rng.standard_normal(draws)
+        r = measured[c][name]
+        out[:, i] = r[3] * scale[c] + r[1] * rng.standard_normal(draws) \
+            + r[2] * abs(values[i]) * rng.standard_normal(draws)
     return out

@@ -54,7 +54,7 @@ from scipy import stats
 
 from ccpj.cli import SimulationError
 from discrepancy import null as NULL
-from discrepancy.features import FEATURES, chi2, compare, gap_norm, measured_features, total_sigma
+from discrepancy.features import FEATURES, chi2, chi2_rows, compare, gap_norm, measured_features, total_sigma
 
 ALPHA = 0.01
 GRID_POINTS = 3
@@ -161,6 +161,19 @@ def _prediction_table(effect, evaluated: list, measured: dict):
     return keys, np.array(rows), np.array(sig), np.array(w)
 
 
+def keyed_chi2(keys: list, z: np.ndarray, w: np.ndarray, sigma: np.ndarray, measured: dict) -> np.ndarray:
+    """chi^2 (features.chi2_rows: each condition's common force scale counted once) of z's whose first axis
+    runs over the (condition, feature) ``keys``; ``sigma``: what each z was divided by (its shape or the
+    features' alone), which the scale's h = g / sigma is divided by too."""
+    g = np.array([measured[c][name][3] for c, name in keys], dtype=float)
+    sigma = np.asarray(sigma, dtype=float)
+    h = (g.reshape((-1,) + (1,) * (sigma.ndim - 1)) / sigma) if sigma.ndim > 1 else g / sigma
+    if h.shape != np.shape(z) and h.ndim > 1:
+        h = np.broadcast_to(h.reshape(h.shape + (1,) * (np.ndim(z) - h.ndim)), np.shape(z))
+    scale = {c: max((r[4] for r in measured[c].values()), default=0.0) for c in {c for c, _ in keys}}
+    return chi2_rows(z, w, h, [c for c, _ in keys], scale)
+
+
 def chi2_profile(effect, evaluated: list, measured: dict) -> tuple[np.ndarray, np.ndarray] | None:
     """The surrogate's chi^2 along the candidate's key: (values, chi^2) at the DENSE points; a feature
     with no surrogate (nan) counts nothing."""
@@ -169,7 +182,7 @@ def chi2_profile(effect, evaluated: list, measured: dict) -> tuple[np.ndarray, n
         return None
     keys, pred, sig, w = table
     m = np.array([measured[c][name][0] for c, name in keys])
-    total = np.nansum(w[:, None] * ((pred[:, :DENSE] - m[:, None]) / sig[:, :DENSE]) ** 2, axis=0)
+    total = keyed_chi2(keys, (pred[:, :DENSE] - m[:, None]) / sig[:, :DENSE], w, sig[:, :DENSE], measured)
     return _dense_values(effect), total
 
 
@@ -255,7 +268,7 @@ def not_excluded(effects, evaluated: dict, base: dict, reference: dict, measured
         m = np.array([measured[keys[j][0]][keys[j][1]][0] for j in keep])
         moved = ref[:, None] + (pred[keep, :DENSE] - f0[:, None])
         sigma = np.array([total_sigma(measured[keys[j][0]][keys[j][1]], row) for j, row in zip(keep, moved)])
-        total = (w[keep][:, None] * ((moved - m[:, None]) / sigma) ** 2).sum(axis=0)
+        total = keyed_chi2([keys[j] for j in keep], (moved - m[:, None]) / sigma, w[keep], sigma, measured)
         lo, hi = e.bounds
         v = _dense_values(e)
         ok = total <= total.min() + delta
@@ -300,25 +313,27 @@ def null_draws(effects, evaluated: dict, base: dict, measured: dict, draws: int 
     sig0 = np.array([total_sigma(measured[c][name], base[c][name]) for c, name in keys])
     w0 = np.array([FEATURES[name].weight for _, name in keys])
     index = {k: i for i, k in enumerate(keys)}
-    noise = NULL.noise_draws(keys, measured, f0, rng, draws)
-    values = f0 + noise                                            # (draws, features)
-    chi_none = (w0 * (noise / sig0) ** 2).sum(axis=1)
+    noise = NULL.noise_draws(keys, measured, f0, rng, draws)       # (draws, features)
+    values = f0 + noise
+    chi_none = keyed_chi2(keys, (noise / sig0).T, w0, sig0, measured)
     refit = {}
     for e in effects:
         table = _prediction_table(e, evaluated[e.name], measured)
         if table is None:
             continue
         tkeys, pred, sig, w = table
-        idx = [index.get(k) for k in tkeys]
-        keep = [j for j, i in enumerate(idx) if i is not None]
-        cols = np.array([idx[j] for j in keep])
-        P, S, W = pred[keep], sig[keep], w[keep]
-        rest = np.setdiff1d(np.arange(len(keys)), cols)
-        base_rest = (w0[rest] * (noise[:, rest] / sig0[rest]) ** 2).sum(axis=1)
-        z = (P[None, :, :] - values[:, cols, None]) / S[None, :, :]           # (draws, features, points)
-        total = np.nansum(W[None, :, None] * z ** 2, axis=1)                  # (draws, points)
+        # every feature of the draw, each at the candidate's prediction where its runs have it, else at the
+        # model as it stands (it then adds the same to both sides)
+        P = np.repeat(f0[:, None], pred.shape[1], axis=1)
+        S = np.repeat(sig0[:, None], pred.shape[1], axis=1)
+        for j, k in enumerate(tkeys):
+            if k in index:
+                P[index[k]], S[index[k]] = pred[j], sig[j]
+        z = (P[None, :, :] - values[:, :, None]) / S[None, :, :]           # (draws, features, points)
+        total = keyed_chi2(keys, np.moveaxis(z, 1, 0), w0, np.broadcast_to(S[:, None, :], (len(keys),) + z.shape[::2]),
+                           measured)                                       # (draws, points)
         total = np.where(np.isnan(P).any(axis=0)[None, :], np.inf, total)
-        refit[e.name] = np.minimum(total.min(axis=1) + base_rest, chi_none)
+        refit[e.name] = np.minimum(total.min(axis=1), chi_none)
     return {"none": chi_none, "refit": refit, "features": float(w0.sum()), "draws": draws}
 
 
