@@ -1,6 +1,6 @@
 """Issue 34, item 0: how often does the discrepancy workflow cry wolf, and how often does it hear one?
 
-    /usr/bin/python3.11 benchmarks/gap_test.py [--draws 20] [--power-draws 3] [--out runs/gap_test]
+    /usr/bin/python3.11 benchmarks/gap_test.py [--draws 20] [--power-draws 3] [--out runs/gap_test] [--docs]
 
 On the reduced beam of the tests (tests/data/discrepancy_base.toml: 5 beads, 4 mm, fast), bending at
 40 and 90 deg, 50 N, 3 repeats a condition with a repeat's force scale of 3 % and a load cell's
@@ -10,8 +10,8 @@ On the reduced beam of the tests (tests/data/discrepancy_base.toml: 5 beads, 4 m
   ratio, each at 1 %), and at which it names an effect;
 - power: a hidden bead friction of 0.15 + k delta, k = 1, 2, 3, --power-draws sets each, where delta
   is the noise's effect size: the friction change whose features differ from the model's by one
-  noise sigma in the chi^2 sense (sum w dz^2 = 1, from the model at friction 0.15 and 0.20 and the
-  first null set's sigmas, linear in between).  The rate at which bead_friction is named.
+  noise sigma in the chi^2 sense (the workflow's chi^2 of the change = 1, from the model at friction
+  0.15 and 0.20 and the first null set's uncertainties, linear in between).  The rate at which bead_friction is named.
 The first stage only (--max-effects 1, no next-test search): the gap test is its first question.
 Every model run is cached (OUT/cache): the grid runs are the same for every draw, only the verifying
 runs at each draw's surrogate minimum are new.  Prints the rates beside the test of the workflow before
@@ -25,6 +25,7 @@ import json
 import math
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -33,7 +34,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from ccpj import config as C  # noqa: E402
-from ccpj.io import write_csv  # noqa: E402
+from ccpj.io import write_csv, write_text  # noqa: E402
 
 PY = "/usr/bin/python3.11"
 BASE = ROOT / "tests" / "data" / "discrepancy_base.toml"
@@ -100,21 +101,22 @@ def before_issue_34_p(res: dict) -> float:
 
 def effect_size(res: dict, cache: Path) -> float:
     """The friction change of one noise sigma (module note), from the cached grid runs at 0.15 and 0.20."""
-    from discrepancy.features import FEATURES, total_sigma
+    from discrepancy.features import Reading, chi2, compare
     from discrepancy.measured import read_measured
     from discrepancy.features import known_quantities
     from discrepancy.model import Model, run_features
     conds = read_measured(Path(res["measured_folder"]), known_quantities())
     model = Model(None, cache, BASE, [])
-    s = 0.0
+    gaps = {}
     for c in conds:
         f0 = run_features(cache / C.config_hash(model.config(c)), model.config(c), c.curves[0])
         over = ["friction.bead_bead=0.2"]
         f1 = run_features(cache / C.config_hash(model.config(c, over)), model.config(c, over), c.curves[0])
-        for name, reading in res["measured"][c.name].items():
-            if name in f0 and name in f1:
-                sigma = float(total_sigma(reading, f0[name]))
-                s += FEATURES[name].weight * ((f1[name] - f0[name]) / sigma) ** 2
+        # the change from 0.15 to 0.20 as a gap of the model at 0.20 against "measured" values at 0.15, with the
+        # null set's uncertainties (its common scale counted once, as the workflow's chi^2 does)
+        at0 = {name: Reading(f0[name], *r[1:5], tuple(r[5])) for name, r in res["measured"][c.name].items() if name in f0}
+        gaps[c.name] = compare(at0, {name: v for name, v in f1.items() if name in at0})
+    s = chi2(gaps)[0]
     return 0.05 / math.sqrt(s)
 
 
@@ -123,7 +125,9 @@ def main(argv=None) -> int:
     ap.add_argument("--draws", type=int, default=20)
     ap.add_argument("--power-draws", type=int, default=3)
     ap.add_argument("--out", type=Path, default=ROOT / "runs" / "gap_test")
+    ap.add_argument("--docs", action="store_true", help="write docs/gap_test.md from what ran")
     args = ap.parse_args(argv)
+    t0 = time.time()
     cache = args.out / "cache"
     rows = []
     for seed in range(1, args.draws + 1):
@@ -149,14 +153,32 @@ def main(argv=None) -> int:
     df = pd.DataFrame(rows)
     write_csv(args.out / "gap_test.csv", df)
     null = df[df.kind == "noise only"]
-    print(f"\nnoise only, {len(null)} draws: flagged {int(null.flagged.sum())} ({null.flagged.mean():.0%}; target <= 5 %), "
-          f"named {int((null.named != '').sum())}; the test before issue 34 flags {int(null.before_issue_34_flags.sum())}; "
-          f"chi2 / features, median: {float((null.chi2_before / null.n_features).median()):.2f} before any fit, "
-          f"{float((null.chi2_best_fit / (null.n_features - 1)).median()):.2f} for the best fit (over features - 1)")
+    lines = [f"noise only, {len(null)} draws: flagged {int(null.flagged.sum())} ({null.flagged.mean():.0%}; target <= 5 %), "
+             f"named {int((null.named != '').sum())}; the test before issue 34 flags {int(null.before_issue_34_flags.sum())}; "
+             f"chi2 / features, median: {float((null.chi2_before / null.n_features).median()):.2f} before any fit, "
+             f"{float((null.chi2_best_fit / (null.n_features - 1)).median()):.2f} for the best fit (over features - 1)"]
     for kind, g in df[df.kind != "noise only"].groupby("kind", sort=False):
-        print(f"{kind} (friction {g.hidden_friction.iloc[0]}), {len(g)} draws: bead_friction named in "
-              f"{int((g.named == 'bead_friction').sum())}, flagged {int(g.flagged.sum())}; the test before issue 34 "
-              f"flags {int(g.before_issue_34_flags.sum())}")
+        lines.append(f"{kind} (friction {g.hidden_friction.iloc[0]}), {len(g)} draws: bead_friction named in "
+                     f"{int((g.named == 'bead_friction').sum())}, flagged {int(g.flagged.sum())}; the test before issue 34 "
+                     f"flags {int(g.before_issue_34_flags.sum())}")
+    print("", *lines, sep="\n")
+    if args.docs:
+        doc = ["# The discrepancy workflow's gap test: false alarms and power", "",
+               f"Written by `benchmarks/gap_test.py --draws {args.draws} --power-draws {args.power_draws} --docs` on "
+               f"{time.strftime('%Y-%m-%d')} ({(time.time() - t0) / 60:.0f} min here): the reduced beam of the tests "
+               f"(5 beads, 4 mm, fast), bending at 40 and 90 deg and 50 N, {REPEATS} repeats a condition with a "
+               f"repeat's force scale of {NOISE:.0%} and a load cell's 0.01 N; the first stage only. The noise's "
+               f"effect size: a friction change of {delta:.4f}.", ""]
+        doc += [f"- {line}" for line in lines]
+        doc += ["", "| kind | hidden friction | seed | verdict | named | omnibus p | leading-effect p | chi2 before | "
+                "chi2 best fit | features | before issue 34 flags |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+        for r in rows:
+            doc.append(f"| {r['kind']} | {r['hidden_friction'] if r['hidden_friction'] is not None else ''} | {r['seed']} | "
+                       f"{r['verdict']} | {r['named']} | {r['omnibus_p']:.3g} | {r['leading_effect_p']:.3g} | "
+                       f"{r['chi2_before']:.3g} | {r['chi2_best_fit']:.3g} | {r['n_features']:.3g} | "
+                       f"{'yes' if r['before_issue_34_flags'] else 'no'} |")
+        write_text(ROOT / "docs" / "gap_test.md", "\n".join(doc) + "\n")
+        print("wrote docs/gap_test.md")
     print(f"wrote {args.out / 'gap_test.csv'}")
     return 0
 

@@ -3,13 +3,11 @@ data could not rule out (workflow.not_excluded).
 
 For each candidate condition (a test the toolkit can simulate that the measured set does not hold) the
 model runs once as named and once with each alternative added at the far end of its unexcluded range.
-Their expected separation is the chi^2 between the two predictions,
-
-    S = sum_features w ((f_alternative - f_named) / sigma)^2,
-
-with sigma the noise the measured repeats show, feature by feature: the median over the measured
-conditions of sigma / |value| (features.measured_features), times the named prediction, the feature's
-floor and the model's measured scatter (discrepancy/null.py) in quadrature, as features.compare divides by.  S is what a
+Their expected separation S is the workflow's chi^2 between the two predictions (features.chi2: the
+common force scale counted once), with the noise the measured repeats show, feature by feature: the
+median over the measured conditions of sigma / |value| (features.measured_features) times the named
+prediction, the feature's floor and the model's measured scatter (discrepancy/null.py) in quadrature,
+and the median common scale's sigma.  S is what a
 measurement of that condition would add to the chi^2 of the wrong model, on average (plus the number of
 features, which both carry alike).  The condition chosen is the one whose smallest S over the
 alternatives is largest: it separates the named model from every alternative.
@@ -20,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from discrepancy.features import DEFAULT_RELATIVE, FEATURES, total_sigma
+from discrepancy.features import DEFAULT_RELATIVE, FEATURES, Reading, chi2, compare
 from discrepancy.measured import Condition, conditions_toml
 
 # the conditions searched, in this order (the first N that the measured set does not hold): the seed's rigs
@@ -56,27 +54,33 @@ def candidates(measured_conditions, n: int = DEFAULT_SEARCHED) -> list[Condition
 
 
 def relative_noise(measured: dict) -> dict:
-    """feature -> (the median over the measured conditions of sigma / |value|, the median of the model's
-    relative scatter)."""
+    """feature -> (the median over the measured conditions of sigma / |value|, of the model's relative
+    scatter, and of the common force scale's sigma where the feature has a part in one, else 0)."""
     per = {}
     for feats in measured.values():
         for name, r in feats.items():
             if r.value:
-                per.setdefault(name, []).append((r.sigma / abs(r.value), r.model_relative))
-    return {name: tuple(float(x) for x in np.median(np.array(v), axis=0)) for name, v in per.items()}
+                per.setdefault(name, []).append((r.sigma / abs(r.value), r.model_relative, r.scale_sigma))
+    out = {}
+    for name, v in per.items():
+        a = np.array(v)
+        scaled = a[a[:, 2] > 0, 2]
+        out[name] = (float(np.median(a[:, 0])), float(np.median(a[:, 1])),
+                     float(np.median(scaled)) if len(scaled) else 0.0)
+    return out
 
 
 def separation(named: dict, alternative: dict, noise: dict) -> float:
-    """The expected chi^2 between two predictions of one condition (module note)."""
-    s = 0.0
+    """The expected chi^2 between two predictions of one condition (module note): the named prediction as
+    if measured, with the measured noise's parts (features.py), against the alternative's."""
+    readings = {}
     for name, f in named.items():
         if name not in alternative or name not in FEATURES:
             continue
-        feat = FEATURES[name]
-        measured_rel, model_rel = noise.get(name, (DEFAULT_RELATIVE, 0.0))
-        sigma = float(total_sigma((f, max(measured_rel * abs(f), feat.floor), model_rel), f))
-        s += feat.weight * ((alternative[name] - f) / sigma) ** 2
-    return s
+        measured_rel, model_rel, scale_sigma = noise.get(name, (DEFAULT_RELATIVE, 0.0, 0.0))
+        readings[name] = Reading(f, max(measured_rel * abs(f), FEATURES[name].floor), model_rel,
+                                 f if scale_sigma > 0 else 0.0, scale_sigma)
+    return chi2({"c": compare(readings, alternative)})[0]
 
 
 def search(conditions, model, measured: dict, fixed: list[str], listed: list, effects, n: int = DEFAULT_SEARCHED,

@@ -54,7 +54,7 @@ def noise_draws(keys: list, measured: dict, values: np.ndarray, rng, draws: int)
     pairs; ``values``: the model's value of each (its scatter is relative to it)."""
     out = np.zeros((draws, len(keys)))
     scale = {}
-    for c in {c for c, _ in keys}:
+    for c in dict.fromkeys(c for c, _ in keys):      # in the keys' order: the same draws every run
         readings = measured[c].values()
         s = max((r[4] for r in readings), default=0.0)
         n = max((len(r[5]) for r in readings), default=0)
