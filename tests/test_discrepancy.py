@@ -238,15 +238,17 @@ def test_change_outside_the_library_is_not_named_confidently(tmp_path, cache):
 
 
 def test_the_loop_closes_on_the_reduced_beam(tmp_path, cache):
-    """Issue 34, item 4, on the DEM: a bead friction of 0.25 and a hysteretic string of loss factor 0.2
+    """Issue 34, item 4, on the DEM: a bead friction of 0.25 and a hysteretic string of loss factor 0.04
     hidden together, bending at 40 and 90 deg.  Over 4 mm of bending the string's tension moves by a few
-    tenths of a newton, so its loss sits below the noise (string_hysteresis alone at 0.25 gave p = 0.16):
-    the workflow names the friction, lists the string's loss as not excluded with a range that holds 0.2,
-    and its next test is one the string shows in; that condition's data, made from the same hidden truth
-    and added to the measured folder, lead it to name both, each within 15 % of its span.  Three
-    candidates (the friction, the string, the edge radius) keep the suite's time: the first two
-    conditions' grid runs are the hidden-effect tests' own, from the cache."""
-    hidden = ["friction.bead_bead=0.25", "string.axial_law=hysteretic", "string.loss_factor=0.2"]
+    tenths of a newton, so so small a loss sits below the noise (at 0.2 the workflow names both from the
+    bending alone, 0.248 and 0.1935, 22 December 2026): the workflow names the friction, lists the string's
+    loss as not excluded with a range that holds 0.04 (0-0.0885), and its next test is one the string
+    shows in (the tensile test, expected separation 549); that condition's data, made from the same hidden
+    truth and added to the measured folder, lead it to name both, each within 15 % of its span (0.2503
+    and 0.03975), the string's interval off its off value.  Three candidates (the friction, the string,
+    the edge radius) keep the suite's time: the first two conditions' grid runs are the hidden-effect
+    tests' own, from the cache."""
+    hidden = ["friction.bead_bead=0.25", "string.axial_law=hysteretic", "string.loss_factor=0.04"]
     effects = ("--effects", "bead_friction,string_hysteresis,edge_radius")
     measured = make_measured(tmp_path, cache, hidden, seed=41)
     r = run_discrepancy(measured, tmp_path / "first", cache, *effects, "--next-test-conditions", "4")
@@ -254,7 +256,7 @@ def test_the_loop_closes_on_the_reduced_beam(tmp_path, cache):
     first = json.loads((tmp_path / "first" / "discrepancy.json").read_text())
     assert first["named_effects"] == ["bead_friction"], (first["reason"], first["ranking"])
     row = next((x for x in first["not_excluded"] if x["name"] == "string_hysteresis"), None)
-    assert row is not None and row["range"][0] <= 0.2 <= row["range"][1], first["not_excluded"]
+    assert row is not None and row["range"][0] <= 0.04 <= row["range"][1], first["not_excluded"]
     nxt = first["next_test"]
     assert nxt is not None and nxt["expected_separation_chi2"]["string_hysteresis"] > 10, nxt
     # the lab measures the recommended condition on the same beams
@@ -265,7 +267,9 @@ def test_the_loop_closes_on_the_reduced_beam(tmp_path, cache):
     again = result_of(tmp_path, cache, measured, *effects)
     assert sorted(again["named_effects"]) == ["bead_friction", "string_hysteresis"], (again["reason"], again["ranking"])
     assert again["parameters"]["friction.bead_bead"]["value"] == pytest.approx(0.25, abs=RECOVERY_TOL * 0.3)
-    assert again["parameters"]["string.loss_factor"]["value"] == pytest.approx(0.2, abs=RECOVERY_TOL * 0.3)
+    string = again["parameters"]["string.loss_factor"]
+    assert string["value"] == pytest.approx(0.04, abs=RECOVERY_TOL * 0.3)
+    assert 0 < string["interval"][0] <= 0.04 <= string["interval"][1], string
 
 
 # ------------------------------------------------------------------ forward selection, on a model of formulas
