@@ -9,6 +9,7 @@ from pathlib import Path
 import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from ccpj import config as C  # noqa: E402
@@ -106,6 +107,19 @@ def _gap_test_line(result: dict) -> str:
             f"{lr['draws']} noise draws of the model (their 99th percentile {lr['null_quantiles']['p99']:.3g})</p>")
 
 
+def _noise_line(readings: dict) -> str:
+    """What a condition's gaps were divided by (discrepancy/features.py): the mean's common force scale, the
+    independent part and the model's measured scatter, each as a median fraction of the value."""
+    rs = [r for r in readings.values() if r[0]]
+    scale = max((r[4] for r in rs), default=0.0)
+    own = float(np.median([r[1] / abs(r[0]) for r in rs])) if rs else float("nan")
+    model_scatter = float(np.median([r[2] for r in rs])) if rs else float("nan")
+    return ("noise: " + (f"the repeats' common force scale {scale:.2%} (standard error of the mean); " if scale else
+                         "no common force scale (no repeats); ")
+            + f"the independent part {own:.2%} of the value (median); the model's scatter {model_scatter:.2%} (median, "
+            "measured at a shorter time step)")
+
+
 def write_report(result: dict, conditions, model, out: Path) -> Path:
     from discrepancy.effects import named_overrides
     named = " + ".join(result["named_effects"])
@@ -144,7 +158,8 @@ def write_report(result: dict, conditions, model, out: Path) -> Path:
                      + _ranking_table(st["ranking"]))
     for cond in conditions:
         fig = figure_condition(result, cond, model, out, after)
-        parts.append(f"<h2>{html.escape(cond.name)}</h2><p>{html.escape(str(cond.settings))}</p><img src='{fig}'>")
+        parts.append(f"<h2>{html.escape(cond.name)}</h2><p>{html.escape(str(cond.settings))}</p>"
+                     f"<p>{html.escape(_noise_line(result['measured'][cond.name]))}</p><img src='{fig}'>")
         rows = [{"feature": n, "measured": g["measured"], "sigma": g["sigma"], "model before": g["model"],
                  "z before": g["z"], "model after": result["gap_after"][cond.name].get(n, {}).get("model"),
                  "z after": result["gap_after"][cond.name].get(n, {}).get("z")}
