@@ -67,11 +67,12 @@ def workflow(measured: Path, out: Path, cache: Path) -> dict:
 
 
 def row(kind: str, value: float | None, seed: int, res: dict) -> dict:
+    from discrepancy.features import chi2
     t = res["gap_test"]
     return {"kind": kind, "hidden_friction": value, "seed": seed, "verdict": res["verdict"],
             "named": "+".join(res["named_effects"]), "omnibus_p": t["omnibus_chi2_p"],
             "leading_effect_p": t["leading_effect"]["p_value"], "lambda": t["leading_effect"]["lambda"],
-            "chi2_before": sum(g["weight"] * g["z"] ** 2 for per in res["gap_before"].values() for g in per.values()),
+            "chi2_before": chi2(res["gap_before"])[0],
             "n_features": res["n_features"],
             "chi2_best_fit": min(r["chi2"] for r in res["ranking"]),
             "flagged": res["verdict"] != "no significant discrepancy",

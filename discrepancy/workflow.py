@@ -27,8 +27,11 @@ add it and show the gap shrink.
    is the safer side; held-out error would need more conditions than a user
    usually has.  An effect is named when its BIC beats "no effect" by
    MARGIN_NONE (10: "very strong" on the Kass-Raftery scale) and the
-   runner-up by MARGIN_RUNNER (6: "strong"), and its own gap is no longer
-   significant.  Otherwise the verdict is "unexplained" and nothing is named.
+   runner-up by MARGIN_RUNNER (6: "strong"), its drop of chi^2 is beyond what
+   its own fit takes off noise alone (``own_effect_test``, p < ALPHA: BIC
+   reads chi^2 as normal, and a repeat's common scale is not), and its own
+   gap is no longer significant.  Otherwise the verdict is "unexplained" and
+   nothing is named.
    The pattern across features and conditions is what separates the
    candidates: each one's chi^2 sums every feature of every condition.
 4. A second effect, by forward selection (``max_effects`` 2, the default):
@@ -357,6 +360,16 @@ def leading_effect_test(null: dict, chi2_none: float, chi2_best: float) -> dict:
             "null_chi2_no_effect_mean": float(null["none"].mean()), "features": null["features"]}
 
 
+def own_effect_test(null: dict, name: str, drop: float) -> dict:
+    """Is the drop of chi^2 that candidate ``name`` buys beyond what its own fit takes off noise alone?
+    (``null_draws``: its refit of the noise draws.)  Unlike ``leading_effect_test`` it judges one candidate
+    by its own null: a candidate that can absorb a repeat's common force scale gets a long-tailed one."""
+    lam = max(drop, 0.0)
+    if name not in null["refit"]:
+        return {"lambda": lam, "p_value": 1.0, "draws": null["draws"]}
+    return {"lambda": lam, "p_value": drawn_p(null["none"] - null["refit"][name], lam), "draws": null["draws"]}
+
+
 def _propose(effect, evaluated: list, measured: dict) -> float | None:
     """The next value to run: the surrogate's minimum, or, when that was run already, the midpoint
     between the best run and its better neighbour (a bisection towards the minimum)."""
@@ -587,8 +600,17 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
                                  "required_vs_no_effect": MARGIN_NONE, "required_vs_runner_up": MARGIN_RUNNER}
             result["best_candidate_gap"] = gaps1
             lead = _short_lead(first.name, "no effect", d_none, d_runner)
+            own = own_effect_test(null, first.name, s0 - chi2(gaps1)[0])
+            result["best_candidate_test"] = own
             if d_none < MARGIN_NONE:
                 verdict, reason = "unexplained", lead
+            elif own["p_value"] >= ALPHA:
+                # the gap is real (a gap test said so) but this candidate's drop is one that noise alone often
+                # gives it: along a repeat's common force scale, three repeats' Student-t scatter lets a
+                # stiffness-like effect take off tens of units of chi^2, which BIC reads as strong evidence
+                verdict, reason = "unexplained", (
+                    f"{first.name} takes {own['lambda']:.3g} off chi2, which noise alone gives it with p = "
+                    f"{own['p_value']:.3g} >= {ALPHA} ({own['draws']} draws)")
             elif not sig_after:
                 if d_runner < MARGIN_RUNNER:
                     verdict, reason = "unexplained", lead
