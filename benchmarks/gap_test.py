@@ -166,7 +166,8 @@ def main(argv=None) -> int:
     if args.docs:
         doc = ["# The discrepancy workflow's gap test: false alarms and power", "",
                f"Written by `benchmarks/gap_test.py --draws {args.draws} --power-draws {args.power_draws} --docs` on "
-               f"{time.strftime('%Y-%m-%d')} ({(time.time() - t0) / 60:.0f} min here): the reduced beam of the tests "
+               f"{time.strftime('%Y-%m-%d')} ({(time.time() - t0) / 60:.0f} min here, model runs cached in OUT/cache reused; "
+               f"every run anew, about 20 min): the reduced beam of the tests "
                f"(5 beads, 4 mm, fast), bending at 40 and 90 deg and 50 N, {REPEATS} repeats a condition with a "
                f"repeat's force scale of {NOISE:.0%} and a load cell's 0.01 N; the first stage only. The noise's "
                f"effect size: a friction change of {delta:.4f}.", ""]

@@ -43,7 +43,15 @@ DEFAULTS = {"test.type": "bending", "bead.cone_angle_deg": 40, "test.pretension_
 
 
 def _same(a: dict, b: dict) -> bool:
-    return all(str(a.get(k, d)) == str(b.get(k, d)) for k, d in DEFAULTS.items())
+    """Do two conditions' settings name the same test?  Numbers compare as numbers: a folder's
+    conditions.toml reads 40.0 where the candidate says 40 (until 22 December 2026 the next test could
+    recommend a condition the measured set already held)."""
+    def value(x):
+        try:
+            return float(x)
+        except (TypeError, ValueError):
+            return str(x)
+    return all(value(a.get(k, d)) == value(b.get(k, d)) for k, d in DEFAULTS.items())
 
 
 def candidates(measured_conditions, n: int = DEFAULT_SEARCHED) -> list[Condition]:
@@ -51,6 +59,9 @@ def candidates(measured_conditions, n: int = DEFAULT_SEARCHED) -> list[Condition
     out = [Condition(name, Path("."), dict(settings)) for name, settings in CANDIDATES
            if not any(_same(c.settings, settings) for c in measured_conditions)]
     return out[:n]
+
+
+UNSEEN_SEPARATION = 1.0   # expected chi^2 below one unit: no searched condition would show the alternative
 
 
 def relative_noise(measured: dict) -> dict:
@@ -112,6 +123,17 @@ def search(conditions, model, measured: dict, fixed: list[str], listed: list, ef
         finite = [v for v in sep.values() if v is not None]
         rows.append({"condition": c.name, "settings": c.settings, "separation": sep,
                      "min_separation": min(finite) if finite else None})
+    # an alternative that no searched condition separates (an effect these tests cannot see: the bore's
+    # friction in bending) would make every condition's smallest separation nil and the choice arbitrary:
+    # it is set aside and said so, and the choice is made on the others
+    reach = {name: max((r["separation"][name] for r in rows if r.get("separation", {}).get(name) is not None),
+                       default=0.0) for name, _ in alts}
+    unseen = [name for name, v in reach.items() if v < UNSEEN_SEPARATION]
+    seen = [name for name, _ in alts if name not in unseen] or [name for name, _ in alts]
+    for r in rows:
+        if "separation" in r:
+            finite = [r["separation"][name] for name in seen if r["separation"][name] is not None]
+            r["min_separation"] = min(finite) if finite else None
     ranked = [r for r in rows if r["min_separation"] is not None]
     if not ranked:
         return {"condition": None, "searched": rows, "runs": len(points),
@@ -124,6 +146,7 @@ def search(conditions, model, measured: dict, fixed: list[str], listed: list, ef
             "conditions_toml": conditions_toml(best["settings"]), "expected_separation_chi2": best["separation"],
             "alternatives": {x["name"]: {x["key"]: x["farthest"]} for x in listed},
             "predicted_runs": predicted, "searched": rows, "runs": len(points),
+            "not_separated_by_any": unseen,
             "rule": "the largest smallest separation over the alternatives (expected chi^2 at the measured noise)"}
 
 

@@ -78,6 +78,9 @@ def _next_test_section(result: dict, out: Path) -> str:
     parts = [f"<h2>The next test: {html.escape(nxt['condition'])}</h2>",
              f"<p>It separates the named model from what these data cannot rule out best ({html.escape(nxt['rule'])}); "
              f"{nxt['runs']} runs searched {len(nxt['searched'])} conditions.</p>",
+             (f"<p>No searched condition separates {html.escape(', '.join(nxt['not_separated_by_any']))} "
+              f"(expected chi<sup>2</sup> below 1 in every one): these tests cannot see it, and the choice is made "
+              f"on the others.</p>" if nxt.get("not_separated_by_any") else ""),
              rows.to_html(index=False, float_format=lambda v: f"{v:.4g}", na_rep="-"),
              f"<p>conditions.toml of the folder to measure:</p><pre>{html.escape(nxt['conditions_toml'])}</pre>"]
     folders = {k: v for k, v in nxt.get("predicted_runs", {}).items() if v and (Path(v) / "curve.csv").is_file()}

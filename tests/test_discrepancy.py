@@ -546,3 +546,14 @@ def test_the_loop_closes_the_next_test_shows_what_the_first_data_could_not():
     assert sorted(again["named_effects"]) == ["bead_friction", "edge_radius"], (again["reason"], again["ranking"])
     assert again["parameters"]["friction.bead_bead"]["value"] == pytest.approx(0.25, abs=0.15 * 0.3)
     assert again["parameters"]["bead.edge_radius_mm"]["value"] == pytest.approx(0.6, abs=0.15 * 1.18)
+
+
+def test_the_next_test_is_never_one_the_measured_set_holds():
+    """A measured folder's conditions.toml reads 40.0 and 20.0 where the candidate says 40 and 20: the same
+    test, so it is not searched again (until 22 December 2026 it was recommended a second time)."""
+    from discrepancy import next_test as NT
+    from discrepancy.measured import Condition
+    held = Condition("bending_a40_20N", Path("."), {"test.type": "bending", "bead.cone_angle_deg": 40.0,
+                                                    "test.pretension_N": 20.0})
+    names = [c.name for c in NT.candidates([held], n=len(NT.CANDIDATES))]
+    assert "bending_a40_20N" not in names and "bending_a90_20N" in names, names
