@@ -80,7 +80,9 @@ def summary(res: dict) -> list[str]:
         lines.append(f"not excluded: `{x['name']}` {x['range'][0]:.4g}-{x['range'][1]:.4g} {x['unit']} "
                      f"(checked at {x['farthest']:.4g}: {'within' if x['check']['within'] else 'outside'})")
     nxt = res.get("next_test")
-    if nxt:
+    if nxt and not nxt.get("condition"):
+        lines.append(f"next test: none ({nxt.get('reason', 'nothing to separate')})")
+    elif nxt:
         seps = ", ".join(f"{k} {v:.3g}" for k, v in nxt["expected_separation_chi2"].items() if v is not None)
         lines.append(f"next test: `{nxt['condition']}` (expected chi^2 separations: {seps})")
     runs = res["runs_beyond_the_first_stage"]
@@ -113,7 +115,7 @@ def main(argv=None) -> int:
         doc += [f"- {line}" for line in summary(first)]
         print(f"{name}, first run:", *summary(first), sep="\n  ", flush=True)
         nxt = first.get("next_test")
-        if nxt:
+        if nxt and nxt.get("condition"):
             # the lab measures the recommended condition on the same beams: the same hidden truth
             looped = out / name / "measured_with_next"
             if not (looped / nxt["condition"]).is_dir():

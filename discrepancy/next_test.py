@@ -129,7 +129,11 @@ def search(conditions, model, measured: dict, fixed: list[str], listed: list, ef
     reach = {name: max((r["separation"][name] for r in rows if r.get("separation", {}).get(name) is not None),
                        default=0.0) for name, _ in alts}
     unseen = [name for name, v in reach.items() if v < UNSEEN_SEPARATION]
-    seen = [name for name, _ in alts if name not in unseen] or [name for name, _ in alts]
+    seen = [name for name, _ in alts if name not in unseen]
+    if not seen:
+        return {"condition": None, "searched": rows, "runs": len(points), "not_separated_by_any": unseen,
+                "reason": f"no searched condition separates {', '.join(unseen)} from the named model "
+                          f"(expected chi^2 below {UNSEEN_SEPARATION:g} in every one)"}
     for r in rows:
         if "separation" in r:
             finite = [r["separation"][name] for name in seen if r["separation"][name] is not None]

@@ -71,6 +71,8 @@ def _next_test_section(result: dict, out: Path) -> str:
     """The next test (discrepancy/next_test.py): the searched conditions with their separations, the chosen
     one's conditions.toml, and its predicted curves, the named model's and each alternative's."""
     nxt = result.get("next_test")
+    if nxt and not nxt.get("condition") and nxt.get("reason"):
+        return f"<h2>The next test</h2><p>None recommended: {html.escape(nxt['reason'])}.</p>"
     if not nxt or not nxt.get("condition"):
         return ""
     rows = pd.DataFrame([{"condition": r["condition"], **{f"separation from {k}": v for k, v in (r.get("separation") or {}).items()},
