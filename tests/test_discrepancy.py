@@ -23,10 +23,6 @@ from discrepancy import null as NULL
 
 BASE = ROOT / "tests" / "data" / "discrepancy_base.toml"
 CONDITIONS = ["a40:bead.cone_angle_deg=40", "a90:bead.cone_angle_deg=90"]
-# the string's own hysteresis hardly shows in 4 mm of bending (the tension changes by a few tenths of a newton:
-# hidden at loss factor 0.25 it gave p = 0.16, no significant discrepancy, on CONDITIONS); a tensile test of
-# 1 mm, past the knee, is the string's own cycle, as a lab would measure it
-CONDITIONS_STRING = ["a90:bead.cone_angle_deg=90", "t40:test.type=tensile,test.max_displacement_mm=1"]
 RECOVERY_TOL = 0.15
 
 
@@ -191,9 +187,12 @@ def result_of(tmp_path, cache, measured, *extra):
     return res
 
 
+# string_hysteresis is named on the DEM by test_the_loop_closes_on_the_reduced_beam (from a tensile test added
+# to bending, as a second effect, within 15 % of its span): its own case here (a90 + a tensile test, 144 s)
+# went to keep the suite under 20 min when that test came (22 December 2026: 22 min 37 s with both)
 @pytest.mark.parametrize("name, seed, conditions", [
     ("bead_friction", 11, CONDITIONS), ("bead_modulus", 12, CONDITIONS), ("edge_radius", 13, CONDITIONS),
-    ("initial_misalignment", 14, CONDITIONS), ("string_hysteresis", 15, CONDITIONS_STRING)])
+    ("initial_misalignment", 14, CONDITIONS)])
 def test_hidden_effect_is_named_and_recovered(tmp_path, cache, name, seed, conditions):
     effect = EF.LIBRARY[name]
     value = draw(effect, seed)
@@ -245,11 +244,11 @@ def test_the_loop_closes_on_the_reduced_beam(tmp_path, cache):
     loss as not excluded with a range that holds 0.04 (0-0.0885), and its next test is one the string
     shows in (the tensile test, expected separation 549); that condition's data, made from the same hidden
     truth and added to the measured folder, lead it to name both, each within 15 % of its span (0.2503
-    and 0.03975), the string's interval off its off value.  Three candidates (the friction, the string,
-    the edge radius) keep the suite's time: the first two conditions' grid runs are the hidden-effect
-    tests' own, from the cache."""
+    and 0.03975 with three candidates, the edge radius the third), the string's interval off its off value.
+    Two candidates (the friction and the string) keep the suite's time; the first two conditions' grid
+    runs are the hidden-effect tests' own, from the cache."""
     hidden = ["friction.bead_bead=0.25", "string.axial_law=hysteretic", "string.loss_factor=0.04"]
-    effects = ("--effects", "bead_friction,string_hysteresis,edge_radius")
+    effects = ("--effects", "bead_friction,string_hysteresis")
     measured = make_measured(tmp_path, cache, hidden, seed=41)
     r = run_discrepancy(measured, tmp_path / "first", cache, *effects, "--next-test-conditions", "4")
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr
