@@ -3,7 +3,8 @@ add it and show the gap shrink.
 
 1. Compare (features.py): every feature of every condition, model minus
    measured over its uncertainty (z).  Two gap tests, each at ALPHA (1 %):
-   the omnibus weighted chi^2 = sum w z^2 over n = sum w features, and the
+   the omnibus chi^2 over n = sum w features (features.chi2: weighted z^2
+   with a repeat's common force scale counted once), and the
    likelihood ratio of the leading candidate against none
    (``leading_effect_test``); both read their p values off noise draws of
    the model itself with noise of the measured kind (``null_draws``,
@@ -173,7 +174,7 @@ def keyed_chi2(keys: list, z: np.ndarray, w: np.ndarray, sigma: np.ndarray, meas
     h = (g.reshape((-1,) + (1,) * (sigma.ndim - 1)) / sigma) if sigma.ndim > 1 else g / sigma
     if h.shape != np.shape(z) and h.ndim > 1:
         h = np.broadcast_to(h.reshape(h.shape + (1,) * (np.ndim(z) - h.ndim)), np.shape(z))
-    scale = {c: max((r[4] for r in measured[c].values()), default=0.0) for c in {c for c, _ in keys}}
+    scale = {c: max((r[4] for r in measured[c].values()), default=0.0) for c in dict.fromkeys(c for c, _ in keys)}
     return chi2_rows(z, w, h, [c for c, _ in keys], scale)
 
 
