@@ -119,7 +119,8 @@ def _noise_line(readings: dict) -> str:
     scale = max((r[4] for r in rs), default=0.0)
     own = float(np.median([r[1] / abs(r[0]) for r in rs])) if rs else float("nan")
     model_scatter = float(np.median([r[2] for r in rs])) if rs else float("nan")
-    return ("noise: " + (f"the repeats' common force scale {scale:.2%} (standard error of the mean); " if scale else
+    return ("noise: " + (f"the repeats' common force scale {scale:.2%} (standard error of the mean; the force "
+                         "features' z's below move together along it, and chi2 counts that direction once); " if scale else
                          "no common force scale (no repeats); ")
             + f"the independent part {own:.2%} of the value (median); the model's scatter {model_scatter:.2%} (median, "
             "measured at a shorter time step)")
