@@ -244,11 +244,12 @@ def test_the_loop_closes_on_the_reduced_beam(tmp_path, cache):
     loss as not excluded with a range that holds 0.04 (0-0.0885), and its next test is one the string
     shows in (the tensile test, expected separation 549); that condition's data, made from the same hidden
     truth and added to the measured folder, lead it to name both, each within 15 % of its span (0.2503
-    and 0.03975 with three candidates, the edge radius the third), the string's interval off its off value.
-    Two candidates (the friction and the string) keep the suite's time; the first two conditions' grid
-    runs are the hidden-effect tests' own, from the cache."""
+    and 0.03975), the string's interval off its off value.  Three candidates (the friction, the string,
+    the edge radius) keep the suite's time; the first two conditions' grid runs are the hidden-effect
+    tests' own, from the cache.  (With two, friction and string, the string's unexcluded range came out
+    0-0.03975: the truth 0.04 a hair outside it, at the 99 % level.)"""
     hidden = ["friction.bead_bead=0.25", "string.axial_law=hysteretic", "string.loss_factor=0.04"]
-    effects = ("--effects", "bead_friction,string_hysteresis")
+    effects = ("--effects", "bead_friction,string_hysteresis,edge_radius")
     measured = make_measured(tmp_path, cache, hidden, seed=41)
     r = run_discrepancy(measured, tmp_path / "first", cache, *effects, "--next-test-conditions", "4")
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr
