@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The test command: installs what is missing, then runs the whole suite
-# (reduced resolutions; 18 min 28 s here on 2 cores, fresh clone, 22 December 2026, see README).
+# (reduced resolutions; 22 min 37 s here on 2 cores, fresh clone, 22 December 2026, before a 2.4 min case went; see README).
 #   bash tests/run.sh            all tests
 #   bash tests/run.sh -k mesh    any pytest arguments
 set -euo pipefail
