@@ -88,6 +88,11 @@ class Reading(NamedTuple):
     deviations: tuple = ()
 
 
+def condition_scale_sigma(readings: dict) -> float:
+    """A condition's common force scale sigma_s (each of its force Readings carries it; 0 without repeats)."""
+    return max((r[4] for r in readings.values()), default=0.0)
+
+
 def total_sigma(reading, prediction):
     """What a gap is divided by: the measured sigma and the model's scatter at ``prediction`` (a number or
     an array) in quadrature."""

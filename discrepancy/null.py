@@ -26,6 +26,8 @@ import math
 
 import numpy as np
 
+from discrepancy.features import condition_scale_sigma
+
 PERTURB_TIMESTEP = 6.0 / 7.0    # 0.7 -> 0.6 at the default safety factor
 ROBUST_SIGMA = 1.4826           # median absolute value -> sigma for a normal distribution
 
@@ -55,9 +57,8 @@ def noise_draws(keys: list, measured: dict, values: np.ndarray, rng, draws: int)
     out = np.zeros((draws, len(keys)))
     scale = {}
     for c in dict.fromkeys(c for c, _ in keys):      # in the keys' order: the same draws every run
-        readings = measured[c].values()
-        s = max((r[4] for r in readings), default=0.0)
-        n = max((len(r[5]) for r in readings), default=0)
+        s = condition_scale_sigma(measured[c])
+        n = max((len(r[5]) for r in measured[c].values()), default=0)
         scale[c] = s * rng.standard_t(n - 1, draws) if s > 0 and n >= 2 else np.zeros(draws)
     for i, (c, name) in enumerate(keys):
         r = measured[c][name]

@@ -58,7 +58,8 @@ from scipy import stats
 
 from ccpj.cli import SimulationError
 from discrepancy import null as NULL
-from discrepancy.features import FEATURES, chi2, chi2_rows, compare, gap_norm, measured_features, total_sigma
+from discrepancy.features import (FEATURES, chi2, chi2_rows, compare, condition_scale_sigma, gap_norm,
+                                  measured_features, total_sigma)
 
 ALPHA = 0.01
 GRID_POINTS = 3
@@ -171,10 +172,8 @@ def keyed_chi2(keys: list, z: np.ndarray, w: np.ndarray, sigma: np.ndarray, meas
     features' alone), which the scale's h = g / sigma is divided by too."""
     g = np.array([measured[c][name][3] for c, name in keys], dtype=float)
     sigma = np.asarray(sigma, dtype=float)
-    h = (g.reshape((-1,) + (1,) * (sigma.ndim - 1)) / sigma) if sigma.ndim > 1 else g / sigma
-    if h.shape != np.shape(z) and h.ndim > 1:
-        h = np.broadcast_to(h.reshape(h.shape + (1,) * (np.ndim(z) - h.ndim)), np.shape(z))
-    scale = {c: max((r[4] for r in measured[c].values()), default=0.0) for c in dict.fromkeys(c for c, _ in keys)}
+    h = g.reshape((-1,) + (1,) * (sigma.ndim - 1)) / sigma
+    scale = {c: condition_scale_sigma(measured[c]) for c in dict.fromkeys(c for c, _ in keys)}
     return chi2_rows(z, w, h, [c for c, _ in keys], scale)
 
 
@@ -196,9 +195,15 @@ def rejection_delta(null: dict | None, name: str, level: float = 1 - ALPHA) -> f
     value, drawn: ``null_draws``; a parametric bootstrap of it); chi^2_1(level) (6.63 at 99 %) without
     draws.  With independent normal noise the two agree; with a repeat's common scale and three repeats'
     Student-t the drawn one is wider, and the interval keeps its coverage."""
-    if null is not None and name in null["refit"]:
-        return float(np.quantile(null["none"] - null["refit"][name], level))
-    return float(stats.chi2.ppf(level, 1))
+    own = _candidate_null(null, name)
+    return float(np.quantile(own, level)) if own is not None else float(stats.chi2.ppf(level, 1))
+
+
+def _candidate_null(null: dict | None, name: str) -> np.ndarray | None:
+    """What candidate ``name``'s fit takes off each noise draw (``null_draws``), None without draws of it."""
+    if null is None or name not in null["refit"]:
+        return None
+    return null["none"] - null["refit"][name]
 
 
 def interval(effect, evaluated: list, measured: dict, value: float, level: float = 1 - ALPHA,
@@ -334,8 +339,7 @@ def null_draws(effects, evaluated: dict, base: dict, measured: dict, draws: int 
             if k in index:
                 P[index[k]], S[index[k]] = pred[j], sig[j]
         z = (P[None, :, :] - values[:, :, None]) / S[None, :, :]           # (draws, features, points)
-        total = keyed_chi2(keys, np.moveaxis(z, 1, 0), w0, np.broadcast_to(S[:, None, :], (len(keys),) + z.shape[::2]),
-                           measured)                                       # (draws, points)
+        total = keyed_chi2(keys, np.moveaxis(z, 1, 0), w0, S[:, None, :], measured)   # (draws, points)
         total = np.where(np.isnan(P).any(axis=0)[None, :], np.inf, total)
         refit[e.name] = np.minimum(total.min(axis=1), chi_none)
     return {"none": chi_none, "refit": refit, "features": float(w0.sum()), "draws": draws}
@@ -366,9 +370,8 @@ def own_effect_test(null: dict, name: str, drop: float) -> dict:
     (``null_draws``: its refit of the noise draws.)  Unlike ``leading_effect_test`` it judges one candidate
     by its own null: a candidate that can absorb a repeat's common force scale gets a long-tailed one."""
     lam = max(drop, 0.0)
-    if name not in null["refit"]:
-        return {"lambda": lam, "p_value": 1.0, "draws": null["draws"]}
-    return {"lambda": lam, "p_value": drawn_p(null["none"] - null["refit"][name], lam), "draws": null["draws"]}
+    own = _candidate_null(null, name)
+    return {"lambda": lam, "p_value": drawn_p(own, lam) if own is not None else 1.0, "draws": null["draws"]}
 
 
 def _propose(effect, evaluated: list, measured: dict) -> float | None:
@@ -557,9 +560,7 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
              f"(and up to {2 * FEASIBLE_HALVINGS} more a candidate and condition where grid values fail)")
     base, ranking1, candidates, evaluated = _calibrate(conditions, effects, model, measured, [], grid_points,
                                                        "baseline+calibration")
-    for c, f in zip(conditions, base):
-        if f is None:
-            raise SimulationError(f"the model without any effect failed for condition {c.name}; see {model.cache}")
+    # (the model without any effect ran for every condition: _with_model_scatter stops where it did not)
     gaps_before = {c.name: compare(measured[c.name], f) for c, f in zip(conditions, base)}
     base_by_cond = {c.name: f for c, f in zip(conditions, base)}
     null = null_draws(effects, evaluated, base_by_cond, measured)
