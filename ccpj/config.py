@@ -46,7 +46,9 @@ _POS = (0.0, None, False, None)          # > 0
 _NONNEG = (0.0, None, True, None)        # >= 0
 _POS_INT = (1, None, True, None)         # >= 1
 
-TEST_TYPES = ("bending", "tensile", "compressive", "deploy")
+TEST_TYPES = ("bending", "tensile", "compressive", "deploy", "lattice")
+LATTICE_STAGES = ("deploy", "load", "collapse", "redeploy")
+PULL_ORDERS = ("together", "one_by_one")
 STARTS = ("ideal", "deployed")
 RESOLUTIONS = ("fast", "default", "fine")
 STRING_LAWS = ("linear", "ogden", "hysteretic")
@@ -180,6 +182,49 @@ SCHEMA: tuple[Param, ...] = (
     Param("deploy.seated_angle_deg", float, 0.2, "deg",
           "chosen: a tenth of a 0.05 mm seating gap's free rotation at 40 deg (BeadGeometry.seating_gap_free_motion)",
           "... and its beads' axes are within this angle", bounds=_POS),
+    # -- the cubic lattice (issue 33; Figs. S13-S16, Text S6; ccpj/lattice.py) --
+    Param("lattice.cells", int, 2, "-", "Figs. S14-S16 (2 x 2 x 2); 1 = one cubic cell (Fig. S13)",
+          "cells along each side of the cubic lattice", bounds=(1, 2, True, True)),
+    Param("lattice.beads_per_beam", int, 4, "-",
+          "chosen (the seed gives no count): 4 beads and two 12.5 mm joint arms make an 85 mm cell, so that the "
+          "2 x 2 x 2 lattice is 170 mm a side, about the 11-bead test beam's 165 mm",
+          "beads in each beam between two joints", bounds=(1, 20, True, True)),
+    Param("lattice.joint_arm_mm", float, 12.5, "mm",
+          "chosen: the outer radius + 5 mm, so that the end beads of two beams at a joint stay apart, and the "
+          "female corner's bore (arm - cavity depth, 4 mm at 40 deg) holds its two guide rings",
+          "distance from a joint's vertex to the seat plane of each of its corners", bounds=_POS),
+    Param("lattice.joint_gap_mm", float, 0.5, "mm",
+          "chosen: the beam deployment's 5 mm of slack over 10 joints (deploy.slack_mm); at most half the cone "
+          "depth (ccpj/deployment.py max_joint_gap)",
+          "the loose start: every interface of every upright beam open by this (ccpj/lattice.py)", bounds=_POS),
+    Param("lattice.string_paths", str, "", "-",
+          "empty: Fig. S16's 13 strings for 2 cells (../shared/notes/lattice.md's numbering; the unstrung face read "
+          "as the base), ours for 1 cell (ccpj/lattice.py)",
+          "the strings, each a path of vertex numbers from its fastened end to its free end: '1-2-9-6-7; 13-18-17'"),
+    Param("lattice.string_tension_N", float, 40.0, "N", "Fig. S12 (the lattice's beams assembled at 40 N)",
+          "the tension every string's free end is pulled to", bounds=_POS),
+    Param("lattice.free_string_mm", float, 200.0, "mm",
+          "chosen: the beam rig's free string (380 mm less the 165 mm beam) rounded; the motor sits under the board",
+          "string from a base joint's exit to its motor (one lumped element, as behind the beam's base bead)",
+          bounds=_POS),
+    Param("lattice.pull_order", str, "together", "-", "chosen (Movie S11 pulls the strings together)",
+          "together: every free end pulled at once, each stopping at its tension; one_by_one: string after string, "
+          "each held once it is there", choices=PULL_ORDERS),
+    Param("lattice.stages", str, "deploy,load,collapse,redeploy", "-", "Movie S11 (deploy, bear a weight, collapse)",
+          "what the lattice run does, in order, comma separated, from: deploy, load, collapse, redeploy"),
+    Param("lattice.load_max_N", float, 1000.0, "N",
+          "chosen: the seed gives no load for Movie S11's weight; the one-cell lattice held 100 N on its uprights "
+          "with 0.035 mm of deflection and nothing giving",
+          "the largest weight the load test puts on the top face (spread over its joints), if no beam gives first",
+          bounds=_POS),
+    Param("lattice.load_rate_N_s", float, 2000.0, "N/s",
+          "chosen: 0.5 s to 1000 N, fifty periods of a 100 Hz mode (the jammed beam's; the one-cell lattice on its "
+          "uprights: 2.9 N/um under about 0.1 kg, some 800 Hz)",
+          "how fast the weight grows", bounds=_POS),
+    Param("lattice.give_gap_mm", float, 0.1, "mm", "chosen: twice deploy.seated_gap_mm",
+          "a beam gives when one of its interfaces opens by more than this ...", bounds=_POS),
+    Param("lattice.give_angle_deg", float, 1.0, "deg", "chosen: five times deploy.seated_angle_deg",
+          "... or turns by more than this", bounds=_POS),
     # -- numerics ------------------------------------------------------------
     Param("numerics.resolution", str, "default", "-", "issue 2", "probe / facet / string resolution preset", choices=RESOLUTIONS),
     Param("numerics.edge_probe_radius_mm", float, 0.3, "mm",
@@ -445,6 +490,14 @@ def validate(cfg: dict) -> dict:
     if cfg["test"]["type"] == "deploy" or cfg["test"]["start"] == "deployed":
         from ccpj import deployment
         deployment.check(cfg, BeadGeometry.from_config(cfg))
+    stages = [x.strip() for x in cfg["lattice"]["stages"].split(",") if x.strip()]
+    bad = [x for x in stages if x not in LATTICE_STAGES]
+    if bad or not stages or stages[0] != "deploy":
+        raise ConfigError(f"lattice.stages = {cfg['lattice']['stages']!r}: comma separated from "
+                          f"{', '.join(LATTICE_STAGES)}, starting with deploy")
+    if cfg["test"]["type"] == "lattice":
+        from ccpj import lattice
+        lattice.check(cfg, BeadGeometry.from_config(cfg))
     beam_mm = b["count"] * b["length_mm"]
     if s["length_mm"] <= beam_mm:
         raise ConfigError(f"string.length_mm = {_fmt(s['length_mm'])}: must exceed the beam length "

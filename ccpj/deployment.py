@@ -91,18 +91,21 @@ def loose_poses(cfg: dict) -> list[tuple[np.ndarray, np.ndarray]]:
     return [(np.eye(3), np.array([k * gap, lateral[k], 0.0])) for k in range(n)]
 
 
-def joint_states(pos, rot, pos0, rot0) -> list[dict]:
+def joint_states(pos, rot, pos0, rot0, axis: int = 0) -> list[dict]:
     """Per joint, gap / offset / angle (m, m, rad) from the beads' current and built poses: centroids and
     rotation matrices of their clump frames (world = rot @ local; a clump's own frame is its principal one, so
-    only the rotation since it was built, rot @ rot0^T, says where its axis points: the built axis is world x)."""
+    only the rotation since it was built, rot @ rot0^T, says where its axis points: the built axis is world
+    ``axis``, x for the beam, the beam's own for a lattice's)."""
     turn = [np.asarray(r) @ np.asarray(r0).T for r, r0 in zip(rot, rot0)]
+    across = [i for i in range(3) if i != axis]
     out = []
     for j in range(len(pos) - 1):
         # bead j + 1 seen from bead j, now and as built (seated)
         rel = turn[j].T @ (np.asarray(pos[j + 1]) - np.asarray(pos[j]))
         rel0 = np.asarray(pos0[j + 1]) - np.asarray(pos0[j])
-        cos = float(turn[j][:, 0] @ turn[j + 1][:, 0])
-        out.append({"gap": float(rel[0] - rel0[0]), "offset": float(math.hypot(rel[1] - rel0[1], rel[2] - rel0[2])),
+        cos = float(turn[j][:, axis] @ turn[j + 1][:, axis])
+        out.append({"gap": float(rel[axis] - rel0[axis]),
+                    "offset": float(math.hypot(*(rel[i] - rel0[i] for i in across))),
                     "angle": float(math.acos(min(1.0, max(-1.0, cos))))})
     return out
 

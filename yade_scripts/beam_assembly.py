@@ -219,10 +219,97 @@ def seating_gaps(s: SI, geom: BeadGeometry) -> dict:
     return {"amplitude": amp, "per_joint_mm": [float(a) * 1e3 for a in a_joint], "gap": gap}
 
 
-def build_beam(cfg: dict, loose: list | None = None, table: bool = False) -> Beam:
-    """Create bodies for the beam described by cfg (engines must already be set).  ``loose``: per bead the
-    rigid motion (R, t) from its seated, in-line pose to where it starts (ccpj.deployment.loose_poses), applied
-    before the string is threaded through the bores; ``table``: the lying start's table under the beam."""
+PROBE_ROLES = ("male_surface", "male_tip_edge", "female_rim_edge")
+FACET_SETS = ("male", "female", "tip")
+
+
+def bead_bodies(beam: Beam, mats: dict, probe_mats: dict, k: int, shift: np.ndarray, roles=PROBE_ROLES,
+                facets=FACET_SETS, outer: bool = False, guides: bool = True, carriers: bool = True, offset=None,
+                guide_filter=None, frame=None, triangles: list | None = None) -> tuple[list, list]:
+    """The members of bead k's clump in the beam frame (shifted by ``shift``), its masks by k's parity:
+    mass carriers, receiving facets (``facets``: male, female, tip; ``outer``: the indenter's), the probes of
+    ``roles`` (``offset(role, centre)``: a distance to move a probe along its normal, the seating gap) and the
+    bore guides (``guide_filter(centre)`` picks rings).  ``frame`` = (R, t): the members placed at R p + t (p
+    the shifted point); ``triangles``: the facets go there as (triangle, mask) instead of becoming bodies (the
+    lattice's joints read them back from their STL).  Returns the bodies and, per probe, (index among the
+    bodies, role, layout centre, kn, body kn).  The lattice's joint corners are such half beads
+    (ccpj/joint_geometry.py)."""
+    lay, geom = beam.layout, beam.geom
+    m = masks(k)
+    bodies = []
+    R, t = (None, None) if frame is None else (np.asarray(frame[0]), np.asarray(frame[1]))
+
+    def place(q):
+        return V3(*(q if R is None else R @ np.asarray(q) + t))
+
+    def at(p):
+        return place(np.asarray(p) + shift)
+
+    def facet(tri, mask):
+        if triangles is not None:
+            triangles.append((np.array([vec3(at(v)) for v in tri]), mask))
+        else:
+            bodies.append(_member(utils.facet([at(v) for v in tri], material=mats["facet"]), mask))
+    if carriers:
+        # mass carriers: two points on the axis put the centre of mass on the true
+        # centroid and make the bead axis a distinct principal axis.  YADE sums the
+        # clump's mass from its spheres' volume x density, so the carriers get a
+        # density that makes them weigh the bead; every other member weighs ~0.
+        d = 0.25 * geom.length
+        for sign in (-1, 1):
+            c = utils.sphere(place([shift[0] + geom.centroid_x + sign * d, shift[1], shift[2]]), CARRIER_RADIUS,
+                             material=mats["carrier"])
+            c.mask, c.bounded = 0, False
+            bodies.append(c)
+    if "male" in facets:
+        for tri in lay.male_facets:
+            facet(tri, m["male_facet"])
+    if "female" in facets:
+        for tri in lay.female_facets:
+            facet(tri, m["female_facet"])
+    if "tip" in facets:
+        for j, tri in enumerate(lay.tip_facets):
+            facet(tri, tip_mask(j))
+    if outer:
+        for tri in lay.outer_facets:
+            facet(tri, INDENT)
+    probes = []
+    tips = 0
+    for p in lay.probes:
+        if p.role == "male_tip_edge":
+            mask, tips = tip_mask(tips), tips + 1           # the layout's j-th tip probe, on tip facet j
+        else:
+            mask = m["rim_probe"] if p.role == "female_rim_edge" else m["male_probe"]
+        if p.role not in roles:
+            continue
+        mat = _probe_material(probe_mats, p.kn, p.radius, lay.ks_ratio, beam.si.mu_bead_bead)
+        centre = p.center + shift
+        if offset is not None and p.normal is not None:
+            centre = centre + offset(p.role, p.center) * p.normal
+        probes.append((len(bodies), p.role, p.center, p.kn if p.contact_kn is None else p.contact_kn, p.body_kn))
+        bodies.append(_member(utils.sphere(place(centre), p.radius, material=mat), mask))
+    if guides:
+        for centre, radius in lay.guides:
+            if guide_filter is None or guide_filter(centre):
+                bodies.append(_member(utils.sphere(at(centre), radius, material=mats["guide"]), m["guide"]))
+    return bodies, probes
+
+
+def _record_probes(beam: Beam, member_ids, probes: list, k: int, joint_of=None) -> None:
+    """Where each probe of bead k sits (joint j lies between beads j and j + 1: male probes of bead k press on
+    joint k, rim probes on k - 1; ``joint_of(role)`` overrides) and its springs."""
+    for index, role, centre, kn, body_kn in probes:
+        pid = member_ids[index]
+        joint = joint_of(role) if joint_of else (k - 1 if role == "female_rim_edge" else k)
+        beam.probe_ids.append(pid)
+        beam.probe_where[pid] = (joint, role, math.degrees(math.atan2(centre[2], centre[1])))
+        beam.probe_springs[pid] = (kn, body_kn)
+
+
+def bead_context(cfg: dict) -> tuple[Beam, dict, dict]:
+    """The beads' contact layout, mass and materials for a configuration, before any bead exists: a Beam with
+    no bodies yet, the materials (by role) and the probe materials' cache.  build_beam and the lattice
+    (lattice_assembly.py) start from it."""
     s = si(cfg)
     res = RESOLUTIONS[s.resolution]
     geom = BeadGeometry.from_si(s)
@@ -242,66 +329,40 @@ def build_beam(cfg: dict, loose: list | None = None, table: bool = False) -> Bea
     probe_mats: dict = {}
     beam.bead_mass, beam.bead_inertia, beam.centroid_x = mass, (i_ax, i_tr), geom.centroid_x
     beam.inertia_scale = s.bead_density_scale
+    return beam, mats, probe_mats
+
+
+def build_beam(cfg: dict, loose: list | None = None, table: bool = False) -> Beam:
+    """Create bodies for the beam described by cfg (engines must already be set).  ``loose``: per bead the
+    rigid motion (R, t) from its seated, in-line pose to where it starts (ccpj.deployment.loose_poses), applied
+    before the string is threaded through the bores; ``table``: the lying start's table under the beam."""
+    beam, mats, probe_mats = bead_context(cfg)
+    s, geom = beam.si, beam.geom
     L, n = geom.length, s.bead_count
-    mu_bb = s.mu_bead_bead
     gap_of = seating_gaps(s, geom)
     beam.seating_gaps_mm = gap_of["per_joint_mm"] if gap_of["amplitude"] > 0 else []
 
     for k in range(n):
         x0 = k * L
-        shift = np.array([x0, 0.0, 0.0])
-        m = masks(k)
-        bodies = []
-        # mass carriers: two points on the axis put the centre of mass on the true
-        # centroid and make the bead axis a distinct principal axis.  YADE sums the
-        # clump's mass from its spheres' volume x density, so the carriers get a
-        # density that makes them weigh the bead; every other member weighs ~0.
-        d = 0.25 * L
-        for sign in (-1, 1):
-            c = utils.sphere(V3(x0 + geom.centroid_x + sign * d, 0, 0), CARRIER_RADIUS, material=mats["carrier"])
-            c.mask, c.bounded = 0, False
-            bodies.append(c)
-        for tri in layout.male_facets:
-            bodies.append(_member(utils.facet([V3(*(v + shift)) for v in tri], material=mats["facet"]), m["male_facet"]))
-        for tri in layout.female_facets:
-            bodies.append(_member(utils.facet([V3(*(v + shift)) for v in tri], material=mats["facet"]), m["female_facet"]))
-        for j, tri in enumerate(layout.tip_facets):
-            bodies.append(_member(utils.facet([V3(*(v + shift)) for v in tri], material=mats["facet"]), tip_mask(j)))
+        roles = set(PROBE_ROLES)
         if k == n - 1:
-            for tri in layout.outer_facets:
-                bodies.append(_member(utils.facet([V3(*(v + shift)) for v in tri], material=mats["facet"]), INDENT))
-        first_probe = len(bodies)
-        where, springs = [], []
-        tips = 0
-        for p in layout.probes:
-            if k == n - 1 and p.role != "female_rim_edge":
-                continue        # the tip bead has no next bead to press on
-            if k == 0 and p.role == "female_rim_edge":
-                continue        # nor the base bead a previous one
-            mat = _probe_material(probe_mats, p.kn, p.radius, layout.ks_ratio, mu_bb)
-            if p.role == "male_tip_edge":
-                mask, tips = tip_mask(tips), tips + 1           # the layout's j-th tip probe, on tip facet j
-            else:
-                mask = m["rim_probe"] if p.role == "female_rim_edge" else m["male_probe"]
-            centre = p.center + shift
-            if gap_of["amplitude"] > 0 and p.role == "male_surface":        # bead k's probes on joint k
-                centre = centre - gap_of["gap"](k, p.center) * p.normal
-            elif gap_of["amplitude"] > 0 and p.role == "female_rim_edge":   # bead k's rim on joint k - 1
-                centre = centre + gap_of["gap"](k - 1, p.center) * p.normal
-            bodies.append(_member(utils.sphere(V3(*centre), p.radius, material=mat), mask))
-            # joint j lies between beads j and j+1: male probes of bead k press on joint k, rim probes on k-1
-            joint = k - 1 if p.role == "female_rim_edge" else k
-            where.append((joint, p.role, math.degrees(math.atan2(p.center[2], p.center[1]))))
-            springs.append((p.kn if p.contact_kn is None else p.contact_kn, p.body_kn))
-        n_probes = len(bodies) - first_probe
-        for centre, radius in layout.guides:
-            bodies.append(_member(utils.sphere(V3(*(centre + shift)), radius, material=mats["guide"]), m["guide"]))
+            roles = {"female_rim_edge"}          # the tip bead has no next bead to press on
+        if k == 0:
+            roles.discard("female_rim_edge")     # nor the base bead a previous one
+
+        def offset(role, centre, k=k):
+            """bead.seating_gap_mm: bead k's male probes stand back on joint k, its rim on joint k - 1"""
+            if gap_of["amplitude"] > 0 and role == "male_surface":
+                return -gap_of["gap"](k, centre)
+            if gap_of["amplitude"] > 0 and role == "female_rim_edge":
+                return gap_of["gap"](k - 1, centre)
+            return 0.0
+        bodies, probes = bead_bodies(beam, mats, probe_mats, k, np.array([x0, 0.0, 0.0]), roles,
+                                     outer=k == n - 1, offset=offset)
         if table:
-            bodies += _table_probes(beam, mats, shift)
+            bodies += _table_probes(beam, mats, np.array([x0, 0.0, 0.0]))
         cid, member_ids = O.bodies.appendClumped(bodies)
-        beam.probe_ids += list(member_ids[first_probe:first_probe + n_probes])
-        beam.probe_where.update(zip(member_ids[first_probe:first_probe + n_probes], where))
-        beam.probe_springs.update(zip(member_ids[first_probe:first_probe + n_probes], springs))
+        _record_probes(beam, member_ids, probes, k)
         _set_clump_mass(cid, *beam.dynamic_mass())
         beam.bead_ids.append(cid)
         beam.bore_planes.append((geom.bore_offset, L + geom.bore_offset))

@@ -41,7 +41,7 @@ from ccpj.cli import DeploymentEnded, ShapeNotHeld, SimulationError, run_main  #
 from ccpj.half_space import CONTACT_COLUMNS  # noqa: E402
 from ccpj.io import write_csv, write_json, write_text  # noqa: E402
 
-IMPLEMENTED_TESTS = ("bending", "tensile", "compressive", "deploy")
+IMPLEMENTED_TESTS = ("bending", "tensile", "compressive", "deploy", "lattice")
 
 
 def git_commit() -> str:
@@ -146,6 +146,28 @@ def simulate(cfg: dict, out: Path, progress=print) -> tuple:
     return record, samples, test.contact_maps
 
 
+def run_lattice(cfg: dict, out: Path, progress) -> int:
+    """--test lattice (yade_scripts/lattice.py): curve.csv (a row per sample of every stage), lattice_state.csv
+    and lattice_strings.csv (the bodies and the string segments at each recorded state), run.json."""
+    from lattice import simulate_lattice
+    record, run = simulate_lattice(cfg, out, progress)
+    record.update({"config": cfg, "config_hash": C.config_hash(cfg), "model_version": C.MODEL_VERSION,
+                   "yade_version": yade_version(), "git_commit": git_commit(), "python": sys.version.split()[0],
+                   "omp_threads": O.numThreads, "yade_log": yade_log_state()})
+    if record["status"] == "ok":
+        write_csv(out / "curve.csv", pd.DataFrame([s.__dict__ for s in run.samples]))
+        write_csv(out / "lattice_state.csv", pd.DataFrame([r for st in run.states.values() for r in st["bodies"]]))
+        write_csv(out / "lattice_strings.csv", pd.DataFrame([r for st in run.states.values() for r in st["segments"]]))
+    write_json(out / "run.json", record)
+    if record["status"] != "ok":
+        raise SimulationError(record["failure"])
+    dep = record["checks"]["deployment"]
+    progress(f"done in {record['wall_time_s']:.0f} s ({record['steps']} steps): deployed with vertex errors up to "
+             f"{dep['largest_vertex_error_mm']:.3f} mm, {dep['interfaces_seated']}/{dep['interfaces']} interfaces "
+             f"seated, tensions {min(dep['string_tension_N']):.1f}-{max(dep['string_tension_N']):.1f} N")
+    return 0
+
+
 def _check_deployed(state: dict) -> None:
     """A deployment that did not end deployed is a finding with its name (ccpj.cli.DeploymentEnded)."""
     if state["state"] != "deployed":
@@ -180,12 +202,15 @@ def main(argv=None) -> int:
         raise C.ConfigError("--out: an output folder is required")
     out.mkdir(parents=True, exist_ok=True)
     for stale in ("curve.csv", "run.json", "contacts_at_failure.csv", "contact_maps.csv", "poses.csv",
-                  "deployment_curve.csv"):
+                  "deployment_curve.csv", "lattice_state.csv", "lattice_strings.csv"):
         (out / stale).unlink(missing_ok=True)
     write_text(out / "config.toml", C.to_toml(cfg))
 
     def progress(msg):
         print(f"[{out.name}] {msg}", flush=True)
+
+    if cfg["test"]["type"] == "lattice":
+        return run_lattice(cfg, out, progress)
 
     record, samples, contact_maps = simulate(cfg, out, progress)
     record.update({"config": cfg, "config_hash": C.config_hash(cfg), "model_version": C.MODEL_VERSION,

@@ -46,38 +46,60 @@ def _tangents(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return a, np.cross(n, a)
 
 
+def interface_springs(layout, geom) -> dict:
+    """The probe springs of a seated bead's two interfaces, in its frame: ``front`` (its own male probes at p,
+    the next bead's rim probes at p + L), ``back`` (the previous bead's male probes at p - L, its own rim
+    probes at p) and ``both`` (the two, probe by probe); each (points, outward normals of the male face, kn)."""
+    L, a = geom.length, geom.cone_angle
+    pts, nrm, kn, side = [], [], [], []
+    for p in layout.probes:
+        phi = math.atan2(p.center[2], p.center[1])
+        n = np.array([math.cos(a), math.sin(a) * math.cos(phi), math.sin(a) * math.sin(phi)])
+        shifts = (("front", 0.0), ("back", -L)) if p.role != "female_rim_edge" else (("front", L), ("back", 0.0))
+        for where, sh in shifts:
+            pts.append(p.center + np.array([sh, 0, 0]))
+            nrm.append(n)
+            kn.append(p.kn)
+            side.append(where)
+    pts, nrm, kn, side = np.array(pts), np.array(nrm), np.array(kn), np.array(side)
+    out = {"both": (pts, nrm, kn)}
+    for where in ("front", "back"):
+        sel = side == where
+        out[where] = (pts[sel], nrm[sel], kn[sel])
+    return out
+
+
+def rigid_body_stiffness(pts, nrm, kn, ks_ratio: float, centre) -> np.ndarray:
+    """6 x 6 stiffness about ``centre`` of springs (normal kn, two shear ks_ratio kn) grounded at ``pts``."""
+    t1, t2 = _tangents(nrm)
+    K = np.zeros((6, 6))
+    for dirs, k in ((nrm, kn), (t1, kn * ks_ratio), (t2, kn * ks_ratio)):
+        rows = _rigid_spring_rows(pts, dirs, np.asarray(centre))
+        K += (rows * k[:, None]).T @ rows
+    return K
+
+
+def rigid_body_omega(K: np.ndarray, mass: float, inertia) -> float:
+    """sqrt(2 lambda_max) of a rigid body (diagonal inertia ``inertia``) on grounded springs K: the chain
+    coupling allowed for by doubling the eigenvalue (module doc)."""
+    minv = 1.0 / np.sqrt(np.array([mass] * 3 + list(inertia)))
+    return math.sqrt(2 * float(np.linalg.eigvalsh(minv[:, None] * K * minv[None, :]).max()))
+
+
 def grounded_bound(beam: Beam) -> dict:
     """omega_max bounded from the layout (rule ``grounded_bound``, see the module text)."""
     lay, geom = beam.layout, beam.geom
     L = geom.length
-    pts, nrm, kn = [], [], []
-    a = geom.cone_angle
-    for p in lay.probes:
-        # front interface: own male probes at p, next bead's rim probes at p + L;
-        # back interface: previous bead's male probes at p - L, own rim probes at p
-        shifts = (0.0, -L) if p.role != "female_rim_edge" else (L, 0.0)
-        phi = math.atan2(p.center[2], p.center[1])
-        n = np.array([math.cos(a), math.sin(a) * math.cos(phi), math.sin(a) * math.sin(phi)])
-        for sh in shifts:
-            pts.append(p.center + np.array([sh, 0, 0]))
-            nrm.append(n)
-            kn.append(p.kn)
-    pts, nrm, kn = np.array(pts), np.array(nrm), np.array(kn)
+    pts, nrm, kn = interface_springs(lay, geom)["both"]
     c = np.array([beam.centroid_x, 0.0, 0.0])
-    t1, t2 = _tangents(nrm)
-    K = np.zeros((6, 6))
-    for dirs, k in ((nrm, kn), (t1, kn * lay.ks_ratio), (t2, kn * lay.ks_ratio)):
-        rows = _rigid_spring_rows(pts, dirs, c)
-        K += (rows * k[:, None]).T @ rows
+    K = rigid_body_stiffness(pts, nrm, kn, lay.ks_ratio, c)
     # indenter on the tip bead: a vertical spring on top, at the indenter's x
     top = np.array([[beam.indenter_x - (len(beam.bead_ids) - 1) * L, 0.0, geom.outer_radius]])
     rows = _rigid_spring_rows(top, np.array([[0.0, 0.0, 1.0]]), c)
     K += lay.indenter_kn * (rows.T @ rows)
     s = beam.inertia_scale
     i_ax, i_tr = beam.bead_inertia
-    minv = 1.0 / np.sqrt(s * np.array([beam.bead_mass] * 3 + [i_ax, i_tr, i_tr]))
-    lam = float(np.linalg.eigvalsh(minv[:, None] * K * minv[None, :]).max())
-    w_bead = math.sqrt(2 * lam)
+    w_bead = rigid_body_omega(K, s * beam.bead_mass, [s * i_ax, s * i_tr, s * i_tr])
     w_node = 0.0
     pairs = beam.segment_pairs()
     for j, nid in enumerate(beam.node_ids[:-1]):        # the tip node is in the tip clump
