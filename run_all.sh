@@ -3,9 +3,11 @@
 #   ./run_all.sh            the core at default resolution (about 20 min here): bead meshes, bending at
 #                           40 and 90 deg (50 N), the tensile and compressive tests, Table S2, the string
 #                           laws, the rigid-bead model and its cross-check with the 40 deg DEM beam
-#   ./run_all.sh --quick    the core at fast resolution, and the quick rows of the sweeps (about 16 min)
+#   ./run_all.sh --quick    the core at fast resolution, the self-deployment study at 50 N, one cubic cell of
+#                           the lattice through every stage, and the quick rows of the sweeps
 #   ./run_all.sh --full     the core, then the seed's parametric sweeps at default resolution, Fig. S34's
-#                           DEM runs and the discrepancy workflow's study (hours: it says how many first)
+#                           DEM runs, the 2x2x2 lattice and the discrepancy workflow's study (hours: it says
+#                           how many first)
 #   --force                 rerun cases whose outputs are complete (otherwise they are reused)
 #   --screenshot            also render reports/index.png with headless Chromium (installs it if missing)
 #   --no-sweeps, --no-discrepancy   leave those parts out of --full (or the sweeps out of --quick)
@@ -56,6 +58,12 @@ if [[ -n "$quick" || -n "$full" ]]; then
       "$([[ -n "$quick" ]] && echo 600 || echo 5400)" \
       "$PY benchmarks/deployment.py --resolution $res ${quick:+--quick} $force --runs $runs/deployment --section reports/deployment_section.html"
 fi
+rm -f reports/lattice_section.html           # written again below when this job runs the lattice
+if [[ -n "$quick" || -n "$full" ]]; then
+  # --quick: one cubic cell through every stage; --full: one cell and the 2x2x2 lattice (issue 33)
+  add "cubic lattice: deploy, weight, collapse, redeploy ($runs/lattice)" "$([[ -n "$quick" ]] && echo 150 || echo 3600)" \
+      "$PY benchmarks/lattice_scale.py --resolution fast --cells 1 ${full:+2} --stages deploy,load,collapse,redeploy $force --runs $runs/lattice --section reports/lattice_section.html"
+fi
 if [[ -n "$quick" && -n "$sweeps" ]]; then
   add "parametric sweeps, quick rows at fast resolution ($runs/sweeps, Dask local cluster)" 500 \
       "$PY -m sweep.studies --quick $force --out $runs/sweeps"
@@ -91,6 +99,7 @@ report() {
     sections+=(--section reports/sweeps_section.html)
   fi
   [[ -f reports/deployment_section.html ]] && sections+=(--section reports/deployment_section.html)
+  [[ -f reports/lattice_section.html ]] && sections+=(--section reports/lattice_section.html)
   $PY postprocess/report.py --runs "$runs" --out reports "${sections[@]}" || return 1
   # the headline table the README links to is the default run's; a quick run's stays in reports/
   results="docs/results.md"; [[ -n "$quick" ]] && results="reports/results.md"

@@ -82,6 +82,19 @@ def mpi_probe() -> str:
         f"exit {res.returncode}, no probe line: {(res.stderr or res.stdout).strip().splitlines()[-1:]}"
 
 
+def model_text() -> list[str]:
+    """The model's reading, joints, cords and loose start, from the modules that hold them (one source): their
+    docstrings' paragraphs, the indented ones (formulas, tables) as code blocks."""
+    from ccpj import joint_geometry, lattice, tendon
+
+    def paras(mod, first, last):
+        out = []
+        for p in mod.__doc__.split("\n\n")[first:last]:
+            out.append("```\n" + p.strip("\n") + "\n```" if p.startswith("    ") else " ".join(p.split()))
+        return out
+    return paras(lattice, 1, 9) + paras(joint_geometry, 1, 5) + paras(tendon, 1, 4)
+
+
 def section(path: Path, recs: list, rows: list, args) -> None:
     """The report's lattice section: the runs' table, each one's stages in a line, its figure."""
     import html
@@ -169,6 +182,7 @@ def main(argv=None) -> int:
             f"Written by `benchmarks/lattice_scale.py --resolution {args.resolution}{' --mpi' if args.mpi else ''}`; "
             "every number below is that run's. The model, its reading of Fig. S16 and what it leaves out: "
             "`ccpj/lattice.py`, `ccpj/joint_geometry.py`, `ccpj/tendon.py`, `yade_scripts/lattice.py`.",
+            "## The model", *model_text(),
             "## Cost of a deployment", _md(rows),
             ("From one cell to eight: " + ", ".join(f"{k} x{v:.2f}" for k, v in growth.items()) + ".") if growth else "",
             verdict + "." if verdict else "", f"YADE's MPI parallelism (`yade.mpy`, two ranks, a scene of clumps): {mpi}.",

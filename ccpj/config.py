@@ -191,7 +191,8 @@ SCHEMA: tuple[Param, ...] = (
           "beads in each beam between two joints", bounds=(1, 20, True, True)),
     Param("lattice.joint_arm_mm", float, 12.5, "mm",
           "chosen: the outer radius + 5 mm, so that the end beads of two beams at a joint stay apart, and the "
-          "female corner's bore (arm - cavity depth, 4 mm at 40 deg) holds its two guide rings",
+          "female corner keeps a bore of 4 mm at 40 deg between its cavity's apex and the vertex (at least 3: "
+          "ccpj/joint_geometry.py CHANNEL_ROOM)",
           "distance from a joint's vertex to the seat plane of each of its corners", bounds=_POS),
     Param("lattice.joint_gap_mm", float, 0.5, "mm",
           "chosen: the beam deployment's 5 mm of slack over 10 joints (deploy.slack_mm); at most half the cone "

@@ -14,11 +14,10 @@ female corner, with the same collision masks as the beads they stand for.  The j
 inertia, and the STL) is the union of its arms: each arm a cylinder of the bead's outer radius from the vertex
 to the seat plane, ending in the male cone or cut by the female cavity.
 
-The cord's channel through a joint.  Each corner has the bore of the bead it stands for (its guide ring 1 mm
-inside the bore end, as a bead's) and a second ring CHANNEL_RING from the vertex; a cord that turns at the
-joint runs straight from one corner's inner ring to the other's, and presses on those rings where it kinks
-(two kinks of half the turn each).  A base joint's free-end corner (the exit, -z) leads the cord through the
-board to its motor: guide rings at CHANNEL_RING and EXIT_RING from the vertex.
+The cord through a joint enters and leaves at the bore ends of the corners it passes (ccpj/tendon.py: a
+frictionless cord between points), so a turn at a joint pulls the joint along the sum of the cord's two
+directions there, as a channel's wall would.  A base joint's exit (-z) leads the cord EXIT_POINT below the
+vertex, through the board, to its motor.
 """
 from __future__ import annotations
 
@@ -28,9 +27,9 @@ import numpy as np
 
 from ccpj.bead_mesh import revolve
 
-CHANNEL_RING = 1.5e-3     # m from the vertex: the inner guide ring of every corner
-EXIT_RING = 6.0e-3        # m from the vertex: the exit's outer guide ring (inside the hub, above the board)
-STRING_NODE_INSET = 0.5e-3   # m: the cord's nodes this far outside each ring, towards the bore's end (as beads')
+EXIT_POINT = 6.5e-3       # m below a base vertex: where the cord leaves its joint for the motor
+STRING_NODE_INSET = 0.5e-3   # m: the cord's points this far inside each bore's end (as the beam's nodes)
+CHANNEL_ROOM = 3.0e-3     # m: the least bore a female corner keeps between its cavity's apex and the vertex
 MASS_GRID = 0.5e-3        # m: the voxel pitch of the mass integration (0.05 % on a bead's volume)
 
 
@@ -134,20 +133,19 @@ def corner_shift(kind: str, arm: float, bead_length: float) -> float:
     return arm - bead_length if kind == "male" else -arm
 
 
-def channel_nodes(kind: str, arm: float, geom) -> tuple[float, float]:
-    """Distances from the vertex of a corner's two cord nodes: the seat end's (just inside the bore's end, where
-    the cord crosses to the bead) and the inner one (just past the inner ring, towards the vertex)."""
+def cord_point(kind: str, arm: float, geom) -> float:
+    """Distance from the vertex of where the cord meets a corner's bore: just inside the bore's end, where it
+    crosses to the bead (male: at the cone's tip, a + hb; female: at the cavity's apex, a - hb), or the exit."""
     hb = geom.bore_offset
-    seat = {"male": arm + hb - STRING_NODE_INSET, "female": arm - hb - STRING_NODE_INSET,
-            "exit": EXIT_RING + STRING_NODE_INSET}[kind]
-    return seat, CHANNEL_RING - STRING_NODE_INSET
+    return {"male": arm + hb - STRING_NODE_INSET, "female": arm - hb - STRING_NODE_INSET,
+            "exit": EXIT_POINT}[kind]
 
 
 def check_channel(arm: float, geom) -> None:
-    """The female corner's bore (from the cavity's apex to the vertex) must hold its ring and the inner one."""
+    """A female corner's cavity must leave a bore between its apex and the vertex (CHANNEL_ROOM)."""
     from ccpj.errors import ConfigError
     room = arm - geom.bore_offset
-    if room < CHANNEL_RING + 1.5e-3:
+    if room < CHANNEL_ROOM:
         raise ConfigError(f"lattice.joint_arm_mm = {arm * 1e3:.6g}: the female corner's bore is {room * 1e3:.3g} mm "
-                          f"long (arm - cavity depth); it needs {(CHANNEL_RING + 1.5e-3) * 1e3:.3g} mm for its "
-                          f"guide rings (ccpj/joint_geometry.py)")
+                          f"long (arm - cavity depth); it needs {CHANNEL_ROOM * 1e3:.3g} mm "
+                          f"(ccpj/joint_geometry.py CHANNEL_ROOM)")

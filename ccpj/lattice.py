@@ -27,11 +27,13 @@ of a bead (it seats bead 0's cavity, as bead -1 would), B's corner the female en
 The loose start.  A lattice lying collapsed on its base (Movie S11) asks for contact on every surface of a bead,
 which the contact model does not have (ccpj/deployment.py: a joint may start at most half a cone depth open).
 The loosest start it holds: every interface (corner-bead and bead-bead) of every upright beam open by the same
-gap g = lattice.joint_gap_mm, i.e. each layer above the base lifted by (n + 1) g per storey, the level beams
-seated, every cord straight and stress-free through its bores.  The base is bolted to the board and does not
-move.  (The cord of this model is a bar: it holds the loose uprights open as struts would, where a real cord
-would let the lattice fall in; ccpj/deployment.py's limit is the reason, and the deployment starts closer to
-the cube than Movie S11's: the strings take in (n + 1) g per upright they run through.)
+gap g = lattice.joint_gap_mm, i.e. each storey above the base lifted by (n + 1) g, the level beams seated,
+every cord straight and stress-free through its bores; the base is bolted to the board.  The cords take no
+compression (ccpj/tendon.py), so under its weight the lattice comes down onto its seated cones, sags where
+its level beams hold only by friction, and stands there on slack cords; each string is then (n + 1) g longer
+per upright it runs up or down than the cube needs, and the pull takes that in.  That is closer to the cube
+than Movie S11's heap: the deployment it shows is the tensioning and seating of a slack lattice, not its
+unfolding.
 
 Text S6 on this geometry (``text_s6``): strain energy U = sum over beams F_b^2 L_b / (2 E A), F_b the tension of
 the strings through beam b (summed: an edge strung twice carries both), L_b = n L its beads' length, A the bead's

@@ -69,8 +69,11 @@ def start_client(scheduler: str | None = None, workers: int | None = None, dashb
     import dask
     from distributed import Client, LocalCluster
     if scheduler:
+        # how long to wait for it to answer (CCPJ_SCHEDULER_TIMEOUT_S, default 20 s; the tests' unreachable
+        # address waits 2)
+        wait_s = float(os.environ.get("CCPJ_SCHEDULER_TIMEOUT_S", "20"))
         try:
-            return Client(scheduler, timeout="20s"), None
+            return Client(scheduler, timeout=f"{wait_s}s"), None
         except (OSError, TimeoutError) as exc:
             from ccpj.config import ConfigError
             raise ConfigError(f"--scheduler {scheduler}: no Dask scheduler answers there ({exc}); "

@@ -286,7 +286,8 @@ def test_sweep_on_a_scheduler_given_by_address(tmp_path):
 def test_unreachable_scheduler_is_one_line(tmp_path):
     table = write(tmp_path / "t.csv", "case,bead.cone_angle_deg\na,90\n")
     r = subprocess.run([PY, "-m", "sweep", str(table), "--out", str(tmp_path / "o"), "--scheduler",
-                        "tcp://127.0.0.1:1"], cwd=ROOT, capture_output=True, text=True, timeout=120)
+                        "tcp://127.0.0.1:1"], cwd=ROOT, capture_output=True, text=True, timeout=120,
+                       env={**os.environ, "CCPJ_SCHEDULER_TIMEOUT_S": "2"})
     assert r.returncode == 2 and "--scheduler tcp://127.0.0.1:1" in r.stderr, r.stderr
 
 

@@ -562,9 +562,13 @@ class LatticeRun:
         stages = [x.strip() for x in self.cfg["lattice"]["stages"].split(",") if x.strip()]
         self.progress(f"lattice {self.lat.cells}x{self.lat.cells}x{self.lat.cells}: {len(O.bodies)} bodies, "
                       f"dt = {O.dt:.3g} s; loose start")
+        wall = time.time()
         self.checks["loose_start"] = self.settle_loose()
+        self.checks["loose_start"]["wall_s"] = time.time() - wall
+        keys = {"deploy": "deployment", "load": "load", "collapse": "collapse", "redeploy": "redeployment"}
         for stage in stages:
             self.progress(f"{stage}")
+            wall, steps = time.time(), O.iter
             if stage == "deploy":
                 self.checks["deployment"] = self.pull("deploy")
                 self.checks["text_s6"] = self.text_s6()
@@ -574,6 +578,7 @@ class LatticeRun:
                 self.checks["collapse"] = self.pull("collapse", back=True)
             elif stage == "redeploy":
                 self.checks["redeployment"] = self.pull("redeploy")
+            self.checks[keys[stage]].update({"wall_s": time.time() - wall, "steps": O.iter - steps})
         self.checks["energy_books"] = self.books()
         return self.checks
 

@@ -3,7 +3,7 @@
     beads    every beam's beads: the beam's bead clumps (beam_assembly.bead_bodies), moved from the beam frame
              (x along the beam) onto the beam's axis, the uprights' interfaces open by lattice.joint_gap_mm
     joints   one clump per vertex: its corners' contact members (a male or female bead end each, with the
-             masks of bead -1 or bead n of its beam), its channel's guide rings, one mass carrier at its centre
+             masks of bead -1 or bead n of its beam), one mass carrier at its centre
              of mass; the receiving facets are written to the joint's contact STL and read back from it
              (ymport.stl), the joint's solid to its own STL (for CAD and ParaView).  The base's joints are held
              (bolted to the board, its rigid bars not modelled: they would not move)
@@ -17,7 +17,6 @@ beam b (i = 0 for joint A - bead 0, i = n for bead n-1 - joint B) has the number
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -305,7 +304,7 @@ def _set_joint_mass(model: LatticeModel, v: int) -> None:
 def _cord_points(model: LatticeModel, path: list, lift: float) -> list[tuple[int, np.ndarray]]:
     """The cord's points along ``path`` at the loose start, each with the body it sits in: every bead's bore
     0.5 mm inside both its ends (as the beam's nodes), every joint's corner bores where they meet the beads
-    (ccpj/joint_geometry.py channel_nodes), the exit under the last joint."""
+    (ccpj/joint_geometry.py cord_point), the exit under the last joint."""
     lat, geom = model.lat, model.ctx.geom
     hb, L = geom.bore_offset, geom.length
     pts = []
@@ -317,7 +316,7 @@ def _cord_points(model: LatticeModel, path: list, lift: float) -> list[tuple[int
         else:
             d = np.array(lat.grid[towards], dtype=float) - np.array(lat.grid[v], dtype=float)
             kind = "male" if lat.beam_of(v, towards).start == v else "female"
-        return model.joint_ids[v], where + J.channel_nodes(kind, lat.arm, geom)[0] * d
+        return model.joint_ids[v], where + J.cord_point(kind, lat.arm, geom) * d
 
     pts.append(corner(path[0], path[1]))
     for a, b in zip(path[:-1], path[1:]):
