@@ -58,9 +58,12 @@ def row(rec: dict) -> dict:
     steps, wall = rec["steps"], rec["wall_time_s"]
     run_s = wall - rec["build_wall_s"]
     dep = rec["checks"]["deployment"]
+    c = rec["checks"]
+    deploy_s = rec["build_wall_s"] + c["loose_start"]["wall_s"] + c["deployment"]["wall_s"]
     return {"cells": rec["lattice"]["cells"], "bodies": rec["bodies"], "beads": rec["beads"], "joints": rec["joints"],
             "contacts": rec["interactions"], "dt_us": rec["dt_s"] * 1e6, "steps": steps,
-            "simulated_s": rec["simulated_s"], "build_s": rec["build_wall_s"], "wall_s": wall,
+            "simulated_s": rec["simulated_s"], "build_s": rec["build_wall_s"], "deployment_wall_s": deploy_s,
+            "wall_s": wall,
             "steps_per_s": steps / run_s, "us_per_body_step": run_s / steps / rec["bodies"] * 1e6,
             "memory_MB": rec["peak_memory_MB"], "threads": rec.get("omp_threads"),
             "vertex_error_mm": dep["largest_vertex_error_mm"], "seated": f"{dep['interfaces_seated']}/{dep['interfaces']}",
@@ -69,17 +72,24 @@ def row(rec: dict) -> dict:
 
 
 def mpi_probe() -> str:
-    """Two ranks of yade.mpy on a scene of clumps (benchmarks/mpy_clumps_probe.py): what happened, in a line."""
+    """Two ranks of yade.mpy on loose spheres (the control) and on clumps (benchmarks/mpy_clumps_probe.py):
+    what happened, in a line."""
     if shutil.which("mpiexec") is None:
         return "no mpiexec on this machine (Debian's openmpi-bin)"
-    cmd = ["mpiexec", "--allow-run-as-root", "--oversubscribe", "-n", "2", "yade", "-n", "-x", str(MPI_PROBE)]
-    try:
-        res = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
-    except subprocess.TimeoutExpired:
-        return "yade.mpy on 2 ranks did not finish in 300 s (hung)"
-    lines = [ln for ln in (res.stdout + res.stderr).splitlines() if ln.startswith("MPY_PROBE")]
-    return "; ".join(ln[len("MPY_PROBE "):] for ln in lines) or \
-        f"exit {res.returncode}, no probe line: {(res.stderr or res.stdout).strip().splitlines()[-1:]}"
+    found = []
+    for kind in ("spheres", "clumps"):
+        cmd = ["mpiexec", "--allow-run-as-root", "--oversubscribe", "-n", "2", "yade", "-n", "-x", str(MPI_PROBE), kind]
+        try:
+            res = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=120)
+            out = res.stdout + res.stderr
+            tail = "" if res.returncode == 0 else f" (exit {res.returncode})"
+        except subprocess.TimeoutExpired as exc:
+            out = (exc.stdout or b"").decode() + (exc.stderr or b"").decode() if isinstance(exc.stdout, bytes) \
+                else (exc.stdout or "") + (exc.stderr or "")
+            tail = " (then hung: killed after 120 s)"
+        lines = sorted({ln[len("MPY_PROBE "):] for ln in out.splitlines() if ln.startswith("MPY_PROBE")})
+        found.append(f"{kind}: " + ("; ".join(lines) or "no result line") + tail)
+    return " | ".join(found)
 
 
 def model_text() -> list[str]:
@@ -157,10 +167,12 @@ def main(argv=None) -> int:
     growth, verdict = {}, ""
     if len(rows) == 2:
         one, eight = rows
-        growth = {k: eight[k] / one[k] for k in ("bodies", "contacts", "steps", "wall_s", "memory_MB", "us_per_body_step")}
-        minutes = eight["wall_s"] / 60
-        verdict = (f"2 x 2 x 2 {args.stages} at {args.resolution} resolution: {minutes:.1f} min against the target "
-                   f"of {TARGET_MIN:g} min: {'met' if minutes <= TARGET_MIN else 'NOT met'}")
+        growth = {k: eight[k] / one[k] for k in ("bodies", "contacts", "steps", "deployment_wall_s", "wall_s",
+                                                 "memory_MB", "us_per_body_step")}
+        minutes = eight["deployment_wall_s"] / 60
+        verdict = (f"2 x 2 x 2 deployment (building, the loose start's rest and the pull) at {args.resolution} "
+                   f"resolution: {minutes:.1f} min against the target of {TARGET_MIN:g} min: "
+                   f"{'met' if minutes <= TARGET_MIN else 'NOT met'}; with {args.stages}: {eight['wall_s'] / 60:.1f} min")
         print("from one cell to eight: " + ", ".join(f"{k} x{v:.2f}" for k, v in growth.items()))
         print(verdict)
     mpi = mpi_probe() if args.mpi else "not tried (--mpi)"

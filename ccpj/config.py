@@ -213,14 +213,14 @@ SCHEMA: tuple[Param, ...] = (
           "each held once it is there", choices=PULL_ORDERS),
     Param("lattice.stages", str, "deploy,load,collapse,redeploy", "-", "Movie S11 (deploy, bear a weight, collapse)",
           "what the lattice run does, in order, comma separated, from: deploy, load, collapse, redeploy"),
-    Param("lattice.load_max_N", float, 1000.0, "N",
+    Param("lattice.load_max_N", float, 500.0, "N",
           "chosen: the seed gives no load for Movie S11's weight; the one-cell lattice held 100 N on its uprights "
           "with 0.035 mm of deflection and nothing giving",
           "the largest weight the load test puts on the top face (spread over its joints), if no beam gives first",
           bounds=_POS),
-    Param("lattice.load_rate_N_s", float, 2000.0, "N/s",
-          "chosen: 0.5 s to 1000 N, fifty periods of a 100 Hz mode (the jammed beam's; the one-cell lattice on its "
-          "uprights: 2.9 N/um under about 0.1 kg, some 800 Hz)",
+    Param("lattice.load_rate_N_s", float, 5000.0, "N/s",
+          "chosen: 0.1 s to 500 N, ten periods of a 100 Hz mode (the jammed beam's) and some eighty of the lattice "
+          "on its uprights (one cell: 2.9 N/um under about 0.1 kg, about 800 Hz)",
           "how fast the weight grows", bounds=_POS),
     Param("lattice.give_gap_mm", float, 0.1, "mm", "chosen: twice deploy.seated_gap_mm",
           "a beam gives when one of its interfaces opens by more than this ...", bounds=_POS),

@@ -120,7 +120,8 @@ def test_text_s6s_strain_energy_is_f_squared_l_over_two_e_a():
 
 
 # ---------------------------------------------------------------- one small lattice in YADE
-SMALL = ["lattice.cells=1", "lattice.beads_per_beam=1", "numerics.resolution=fast", "deploy.pull_speed_mm_s=200",
+SMALL = ["lattice.cells=1", "lattice.beads_per_beam=1", "numerics.resolution=fast", "deploy.pull_speed_mm_s=300",
+         "output.sample_every_mm=0.2",
          "lattice.load_max_N=150", "lattice.load_rate_N_s=3000", "deploy.hold_s=0.01"]
 
 
@@ -180,3 +181,16 @@ def test_the_lattice_figure_is_drawn_from_the_outputs(cell, cli):
     res = cli("postprocess/lattice_figure.py", out)
     assert res.returncode == 0, res.stderr[-800:]
     assert (out / "lattice.png").stat().st_size > 20000
+
+
+def test_the_vtk_polydata_is_well_formed_and_holds_its_arrays(tmp_path):
+    import xml.etree.ElementTree as ET
+    from ccpj.vtk_polydata import write_pvd, write_vtp
+    write_vtp(tmp_path / "s_0000.vtp", [[0, 0, 0], [1, 0, 0], [1, 1, 0]], [(0, 1), (1, 2)],
+              cell_data={"tension_N": [40.0, 39.5]})
+    write_pvd(tmp_path / "s.pvd", [(0.0, "s_0000.vtp")])
+    piece = ET.parse(tmp_path / "s_0000.vtp").getroot().find("PolyData/Piece")
+    assert piece.get("NumberOfPoints") == "3" and piece.get("NumberOfLines") == "2"
+    arr = piece.find("CellData/DataArray")
+    assert arr.get("Name") == "tension_N" and [float(x) for x in arr.text.split()] == [40.0, 39.5]
+    assert ET.parse(tmp_path / "s.pvd").getroot().find("Collection/DataSet").get("file") == "s_0000.vtp"

@@ -11,9 +11,9 @@ lattice_assembly.py.
                      (seated: within deploy.seated_*), the energy books, Text S6's estimates
     load         ->  a weight on the top face, shared by its joints, growing at lattice.load_rate_N_s until an
                      interface of some beam opens by lattice.give_gap_mm or turns by lattice.give_angle_deg (the
-                     beam gives) or lattice.load_max_N; then taken off.  Read: the stiffness, the load held, what
+                     beam gives) or lattice.load_max_N; then taken off, five times as fast.  Read: the stiffness, the load held, what
                      gave first
-    collapse     ->  the motors pay the cords out to where they started; held
+    collapse     ->  the motors pay the cords out to where they started, four times as fast as they pulled; held
     redeploy     ->  pulled again, read as deploy
 
 Energy books (J, from the start of the first pull): the motors' work plus the weight's,
@@ -41,7 +41,7 @@ from ccpj.cli import SimulationError
 from ccpj.deployment import joint_states
 from ccpj.stroke import end_ramp
 from lattice_assembly import GRAVITY, LatticeModel
-from protocol import ENERGY_DRIFT_FLOOR, MAX_BEAD_SPEED, newton
+from protocol import ENERGY_DRIFT_FLOOR, MAX_BEAD_SPEED, newton, rigid_kinetic_energy
 from timestep import interface_springs, rigid_body_omega, rigid_body_stiffness
 
 from yade.minieigenHP import Vector3 as V3  # noqa: E402
@@ -56,6 +56,8 @@ MIN_SPEED_FRACTION = 0.02       # of the pull speed: the slowest a motor creeps
 SAMPLE_S = 1e-3                 # s between samples of a hold or a load ramp
 PROGRESS_S = 10.0               # wall s between progress lines
 LOAD_HOLD_S = 0.02              # s the weight is held at its largest before it is taken off
+UNLOAD_SPEEDUP = 5.0            # the weight comes off this much faster than it went on (not measured)
+PAY_OUT_SPEEDUP = 4.0           # the collapse: the motors pay the cords out this much faster than they pull
 DRIFT_FLOOR_OF_PULL = 0.1       # of the motors' work at the target (deployment.py)
 VTK_EVERY_SAMPLES = 20          # the VTK series: a frame every this many samples of a pull
 
@@ -270,11 +272,7 @@ class LatticeRun:
                 other += e
         g = GRAVITY if self.si.gravity else 0.0
         grav = sum(g * self.model.real_mass(c) * O.bodies[c].state.pos[2] for c in self.free)
-        kin = 0.0
-        for c in self.free:
-            st = O.bodies[c].state
-            w = st.ori.conjugate() * st.angVel
-            kin += 0.5 * st.mass * st.vel.squaredNorm() + 0.5 * sum(st.inertia[j] * w[j] * w[j] for j in range(3))
+        kin = sum(rigid_kinetic_energy(O.bodies[c].state) for c in self.free)
         fr = float(O.energy["plastDissip"]) - self.energy0.get("plastDissip", 0.0) if "plastDissip" in O.energy.keys() else 0.0
         return {"bead": bead, "string": string, "other": other, "gravity": grav, "kinetic": kin, "friction": fr,
                 "worst_overlap": worst}
@@ -439,10 +437,11 @@ class LatticeRun:
             tension = self.tensions()
             speeds = [0.0] * n
             if back:
+                fast = PAY_OUT_SPEEDUP * self.speed
                 for i, t in enumerate(tendons):
                     togo = t.anchor_z0 - t.anchor[2]      # > 0 while below where it started
                     if togo > 1e-7:
-                        speeds[i] = -min(self.speed, max(togo / (chunk * O.dt), MIN_SPEED_FRACTION * self.speed))
+                        speeds[i] = -min(fast, max(togo / (chunk * O.dt), MIN_SPEED_FRACTION * self.speed))
                 if not any(speeds):
                     break
             else:
@@ -520,7 +519,7 @@ class LatticeRun:
             self.sample("load", "hold", overload_ends=True)
         at_max = self.record_state("under the weight")
         while self.load > 0:
-            self.load = max(0.0, self.load - rate * steps * O.dt)
+            self.load = max(0.0, self.load - UNLOAD_SPEEDUP * rate * steps * O.dt)
             self.set_weights()
             self._run(steps)
             self.sample("load", "unloading", overload_ends=True)
@@ -539,7 +538,8 @@ class LatticeRun:
     # -------------------------------------------------------------- Text S6
     def text_s6(self) -> dict:
         """Text S6's two estimates on the deployed model's own tensions and heights, beside the model's books
-        and the seed's figures."""
+        and the seed's figures.  Heights from the board, which the base joints' arms rest on, an outer radius
+        below the base's vertices."""
         t = self.tensions()
         beam_tension = {e.index: sum(t[s] for s in e.strings) for e in self.lat.beams}
         poses = self.poses()

@@ -76,6 +76,13 @@ def newton():
     return [e for e in O.engines if isinstance(e, wrapper.NewtonIntegrator)][0]
 
 
+def rigid_kinetic_energy(st) -> float:
+    """J: a rigid body's translational and rotational kinetic energy (its inertia is in its own frame)."""
+    w = st.ori.conjugate() * st.angVel
+    # w * w, not w ** 2: a blown-up body's energy is then inf, where ** raises OverflowError
+    return 0.5 * st.mass * st.vel.squaredNorm() + 0.5 * sum(st.inertia[j] * w[j] * w[j] for j in range(3))
+
+
 # ---------------------------------------------------------------- state
 @dataclass
 class Sample:
@@ -318,12 +325,7 @@ class Monitor:
 
     def kinetic_energy(self) -> float:
         b = self.beam
-        e = 0.0
-        for c in b.bead_ids[1:]:
-            st = O.bodies[c].state
-            w = st.ori.conjugate() * st.angVel
-            # w * w, not w ** 2: a blown-up body's energy is then inf, where ** raises OverflowError
-            e += 0.5 * st.mass * st.vel.squaredNorm() + 0.5 * sum(st.inertia[j] * w[j] * w[j] for j in range(3))
+        e = sum(rigid_kinetic_energy(O.bodies[c].state) for c in b.bead_ids[1:])
         for n in b.node_ids[:-1]:
             st = O.bodies[n].state
             e += 0.5 * st.mass * st.vel.squaredNorm()
