@@ -84,8 +84,8 @@ def mpi_probe() -> str:
             out = res.stdout + res.stderr
             tail = "" if res.returncode == 0 else f" (exit {res.returncode})"
         except subprocess.TimeoutExpired as exc:
-            out = (exc.stdout or b"").decode() + (exc.stderr or b"").decode() if isinstance(exc.stdout, bytes) \
-                else (exc.stdout or "") + (exc.stderr or "")
+            out = "".join(x.decode(errors="replace") if isinstance(x, bytes) else (x or "")
+                          for x in (exc.stdout, exc.stderr))
             tail = " (then hung: killed after 120 s)"
         lines = sorted({ln[len("MPY_PROBE "):] for ln in out.splitlines() if ln.startswith("MPY_PROBE")})
         found.append(f"{kind}: " + ("; ".join(lines) or "no result line") + tail)
