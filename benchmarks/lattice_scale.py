@@ -92,6 +92,34 @@ def mpi_probe() -> str:
     return " | ".join(found)
 
 
+def energy_reading(s6: dict) -> str:
+    """The model's strain energy against Text S6's, in words and numbers."""
+    b, f = s6["model_books"], s6["formulas_on_model"]
+    return (f"On the same tensions and heights, the beads' contacts store {b['strain_energy_beads_J']:.3g} J where "
+            f"Text S6's F^2 L / (2 E A) gives {f['strain_energy_J']:.3g} J ({b['strain_energy_beads_J'] / f['strain_energy_J']:.2g}"
+            f" times: joints are softer than a solid resin rod); the cords store {b['strain_energy_string_J']:.3g} J, "
+            f"{b['strain_energy_string_J'] / b['strain_energy_beads_J']:.0f} times the beads, which Text S6 does not "
+            f"count: of the motors' {b['motor_work_J']:.3g} J, friction took {b['friction_J'] * 1e3:.3g} mJ. Text S6's "
+            f"potential energy on this model ({f['potential_energy_J']:.3g} J against the seed's "
+            f"{s6['seed']['potential_energy_J']:g} J) weighs solid beads of {s6['bead_area_mm2']:.0f} mm^2; the seed's "
+            f"lattice has hollow ones (Fig. S14).")
+
+
+def mpi_reading(mpi: str, rows: list[dict]) -> str:
+    """What the probe's finding means for lattices larger than one machine runs in good time."""
+    if "clumps: mpirun with clumps ran" in mpi:
+        return ("yade.mpy runs clumps here: a larger lattice could be split into subdomains by vertex layers "
+                "(not written).")
+    if "not tried" in mpi:
+        return ""
+    cost = rows[-1]["us_per_body_step"]
+    return (f"So yade.mpy, which works here on loose spheres, is no path for this model: its bodies are clumps. "
+            f"A larger lattice runs on one machine's OpenMP threads at the cost measured above ({cost:.2f} us "
+            f"per body and step on 2 threads, growing x{rows[-1]['us_per_body_step'] / rows[0]['us_per_body_step']:.2f}"
+            f" from one cell to eight), and many lattices (a sweep of tensions or cone angles) spread over "
+            f"machines as cases, with sweep/ on a Dask cluster by address.") if len(rows) > 1 else ""
+
+
 def model_text() -> list[str]:
     """The model's reading, joints, cords and loose start, from the modules that hold them (one source): their
     docstrings' paragraphs, the indented ones (formulas, tables) as code blocks."""
@@ -105,6 +133,33 @@ def model_text() -> list[str]:
     return paras(lattice, 1, 9) + paras(joint_geometry, 1, 5) + paras(tendon, 1, 4)
 
 
+def stage_lines(rec: dict) -> list[str]:
+    """What one run found, a line per stage."""
+    c = rec["checks"]
+
+    def state(name, d, precision=3):
+        return (f"{name}: joints within {d['largest_vertex_error_mm']:.{precision}f} mm of the cube's shape "
+                f"({d['largest_placement_error_mm']:.{precision}f} mm of its place), {d['interfaces_seated']}/"
+                f"{d['interfaces']} interfaces seated (largest gap {d['largest_gap_mm']:.3f} mm, angle "
+                f"{d['largest_angle_deg']:.2f} deg), {len(d['joints_unseated'])} joints unseated, strings at "
+                f"{min(d['string_tension_N']):.2f}-{max(d['string_tension_N']):.2f} N")
+    lines = [state("loose start, at rest", c["loose_start"], 2), state("deployed", c["deployment"])]
+    if "load" in c:
+        lt = c["load"]
+        end = (f"beam {lt['gave']['edge']} gave at {lt['gave']['load_N']:.0f} N (interface {lt['gave']['interface']})"
+               if lt["gave"] else
+               f"a contact of beam {lt['contact_limit']['edge']} reached the model's limit at "
+               f"{lt['contact_limit']['load_N']:.0f} N" if lt["contact_limit"] else
+               f"it held {lt['load_max_N']:g} N (lattice.load_max_N) with nothing giving, the top down "
+               f"{lt['top_deflection_at_largest_load_mm']:.3f} mm")
+        lines.append(f"weight on the top face: {lt['stiffness_N_per_m'] / 1e3:.0f} N/mm; {end}")
+    if "collapse" in c:
+        lines.append(state("collapsed (cords paid out)", c["collapse"], 2))
+    if "redeployment" in c:
+        lines.append(state("redeployed", c["redeployment"]))
+    return lines
+
+
 def section(path: Path, recs: list, rows: list, args) -> None:
     """The report's lattice section: the runs' table, each one's stages in a line, its figure."""
     import html
@@ -116,23 +171,8 @@ def section(path: Path, recs: list, rows: list, args) -> None:
         "<tr>" + "".join(f"<td>{v:.4g}</td>" if isinstance(v, float) else f"<td>{html.escape(str(v))}</td>"
                          for v in r.values()) + "</tr>" for r in rows) + "</table>")
     for r in recs:
-        c = r["checks"]
         cells = r["lattice"]["cells"]
-        lines = [f"deployed: joints within {c['deployment']['largest_vertex_error_mm']:.3f} mm of the cube, "
-                 f"{c['deployment']['interfaces_seated']}/{c['deployment']['interfaces']} interfaces seated"]
-        if "load" in c:
-            lt = c["load"]
-            end = (f"beam {lt['gave']['edge']} gave at {lt['gave']['load_N']:.0f} N" if lt["gave"] else
-                   f"a contact of beam {lt['contact_limit']['edge']} reached the model's limit at "
-                   f"{lt['contact_limit']['load_N']:.0f} N" if lt["contact_limit"] else
-                   f"held {lt['load_max_N']:g} N")
-            lines.append(f"weight on the top face: {lt['stiffness_N_per_m'] / 1e3:.0f} N/mm; {end}")
-        if "collapse" in c:
-            lines.append(f"collapsed: {c['collapse']['interfaces_seated']}/{c['collapse']['interfaces']} seated, joints "
-                         f"within {c['collapse']['largest_vertex_error_mm']:.2f} mm")
-        if "redeployment" in c:
-            lines.append(f"redeployed: {c['redeployment']['interfaces_seated']}/{c['redeployment']['interfaces']} "
-                         f"seated, joints within {c['redeployment']['largest_vertex_error_mm']:.3f} mm")
+        lines = stage_lines(r)
         png = args.runs / f"cells{cells}" / "lattice.png"
         dst = path.parent / f"lattice_cells{cells}.png"
         shutil.copyfile(png, dst)
@@ -175,7 +215,14 @@ def main(argv=None) -> int:
                    f"{'met' if minutes <= TARGET_MIN else 'NOT met'}; with {args.stages}: {eight['wall_s'] / 60:.1f} min")
         print("from one cell to eight: " + ", ".join(f"{k} x{v:.2f}" for k, v in growth.items()))
         print(verdict)
-    mpi = mpi_probe() if args.mpi else "not tried (--mpi)"
+    mpi = "not tried (--mpi)"
+    if args.mpi:           # the probe's finding is kept beside the runs, and reused as they are (--force: again)
+        cached = args.runs / "mpy_probe.txt"
+        if cached.is_file() and not args.force:
+            mpi = cached.read_text().strip()
+        else:
+            mpi = mpi_probe()
+            write_text(cached, mpi + "\n")
     print(f"yade.mpy: {mpi}")
     if args.section:
         section(args.section, recs, rows, args)
@@ -191,18 +238,25 @@ def main(argv=None) -> int:
         s6 = recs[-1]["checks"]["text_s6"]
         write_text(args.docs, "\n\n".join([
             "# The 2 x 2 x 2 lattice (issue 33)",
-            f"Written by `benchmarks/lattice_scale.py --resolution {args.resolution}{' --mpi' if args.mpi else ''}`; "
+            f"Written by `benchmarks/lattice_scale.py --resolution {args.resolution} --stages {args.stages}"
+            f"{' --mpi' if args.mpi else ''}`; "
             "every number below is that run's. The model, its reading of Fig. S16 and what it leaves out: "
             "`ccpj/lattice.py`, `ccpj/joint_geometry.py`, `ccpj/tendon.py`, `yade_scripts/lattice.py`.",
             "## The model", *model_text(),
             "## Cost of a deployment", _md(rows),
             ("From one cell to eight: " + ", ".join(f"{k} x{v:.2f}" for k, v in growth.items()) + ".") if growth else "",
-            verdict + "." if verdict else "", f"YADE's MPI parallelism (`yade.mpy`, two ranks, a scene of clumps): {mpi}.",
-            f"## Text S6 on the deployed {recs[-1]['lattice']['cells']}-cell-a-side lattice",
+            verdict + "." if verdict else "", f"YADE's MPI parallelism (`yade.mpy`, two ranks, loose spheres as the "
+            f"control and a scene of clumps): {mpi}.", mpi_reading(mpi, rows),
+            "## What the runs found",
+            *[f"**{r['lattice']['cells']} x {r['lattice']['cells']} x {r['lattice']['cells']}.** "
+              + "; ".join(stage_lines(r)) + "." for r in recs],
+            f"## Text S6 on the deployed {recs[-1]['lattice']['cells']} x {recs[-1]['lattice']['cells']} x "
+            f"{recs[-1]['lattice']['cells']} lattice",
             _md([{"": "Text S6 (seed's lattice)", **{k: v for k, v in s6["seed"].items()}},
                  {"": "Text S6's formulas on this model", **s6["formulas_on_model"]}]),
-            "The model's own books of the pull (J): " + ", ".join(f"{k} {v:.4g}" for k, v in s6["model_books"].items())
-            + ". " + s6["note"] + ".",
+            "The model's own books of the pull (J): " + ", ".join(f"{k} {v:.4g}" for k, v in s6["model_books"].items()
+                                                                  if k != "strain_energy_guides_J")
+            + ". " + s6["note"][0].upper() + s6["note"][1:] + ".", energy_reading(s6),
             "## Pictures", "\n\n".join(shown)]) + "\n")
         print(f"wrote {args.docs}")
     return 0

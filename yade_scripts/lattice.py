@@ -552,11 +552,11 @@ class LatticeRun:
         return {"formulas_on_model": est, "seed": LT.TEXT_S6,
                 "model_books": {"strain_energy_beads_J": books["delta_bead_contacts_J"],
                                 "strain_energy_string_J": books["delta_string_J"],
-                                "strain_energy_guides_J": books["delta_guides_J"],
                                 "potential_energy_J": books["delta_gravity_J"],
                                 "friction_J": books["friction_J"], "motor_work_J": books["motor_work_J"]},
-                "bead_area_mm2": area * 1e6, "note": "the model's potential energy is from its loose start, which "
-                "stands as high as the cube (ccpj/lattice.py); Text S6's is from the lattice lying on its base"}
+                "bead_area_mm2": area * 1e6, "note": "The model's potential energy is from its loose start, whose "
+                "storeys stand about as high as the cube's (ccpj/lattice.py); Text S6's is from the lattice lying on "
+                "its base"}
 
     def run(self) -> dict:
         stages = [x.strip() for x in self.cfg["lattice"]["stages"].split(",") if x.strip()]
