@@ -22,3 +22,8 @@ def run_cli(*args, check=False, threads=None, env=None):
 @pytest.fixture
 def cli():
     return run_cli
+
+
+def pytest_configure(config):
+    # tests too long for the suite's 20-minute budget (tests/run.sh leaves them out; run them with -m long)
+    config.addinivalue_line("markers", "long: longer than the suite's budget allows; bash tests/run.sh -m long")

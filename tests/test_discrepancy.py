@@ -236,6 +236,7 @@ def test_change_outside_the_library_is_not_named_confidently(tmp_path, cache):
     assert res["verdict"] != "explained" and res["named_effect"] is None, (res["reason"], res["ranking"])
 
 
+@pytest.mark.long        # 8 min 21 s of the suite's 25 min on a fresh clone here (22 December 2026)
 def test_the_loop_closes_on_the_reduced_beam(tmp_path, cache):
     """Issue 34, item 4, on the DEM: a bead friction of 0.25 and a hysteretic string of loss factor 0.04
     hidden together, bending at 40 and 90 deg.  Over 4 mm of bending the string's tension moves by a few

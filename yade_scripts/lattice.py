@@ -187,8 +187,9 @@ class LatticeRun:
         return sum(t.work for t in self.tendons.tendons)
 
     def _run(self, steps: int, anchor_speed=None) -> None:
-        """Run steps with each motor taking its cord in at anchor_speed[i] (m/s; negative: paying out; the
-        cords' PyRunner moves the ends and adds the motors' work), adding the weight's work step by step."""
+        """Run steps with each motor taking its cord in at anchor_speed[i] (m/s; negative: paying out;
+        Tendons.apply, before each step, puts the cords' forces on the bodies, moves the ends and adds the
+        motors' work), adding the weight's work step by step."""
         speeds = anchor_speed if anchor_speed is not None else [0.0] * len(self.tendons.tendons)
         for t, v in zip(self.tendons.tendons, speeds):
             t.speed = v
