@@ -317,10 +317,11 @@ def main(argv=None) -> int:
     disc = args.discrepancy or args.runs / "discrepancy"
     axial, laws = args.runs / "axial", args.runs / "string_laws"
     deployment = args.runs / "deployment"        # benchmarks/deployment.py reports it (--section)
+    lattice = args.runs / "lattice"              # benchmarks/lattice_scale.py reports it (--section)
     # run_all.sh --quick writes its fast-resolution runs to RUNS/quick and reports them on their own: in the
     # main report they would sit beside the default-resolution runs of the same cases
     quick = args.runs / "quick"
-    runs = load_runs(args.runs, skip=[sweeps, disc, axial, laws, quick, deployment])
+    runs = load_runs(args.runs, skip=[sweeps, disc, axial, laws, quick, deployment, lattice])
     print(f"report: {write_report(runs, args.out, args.section, disc, axial, laws)} ({len(runs)} runs"
           + (f", {len(args.section)} sections" if args.section else "") + ")")
     return 0
