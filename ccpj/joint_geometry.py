@@ -26,9 +26,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ccpj.bead_mesh import revolve
+from ccpj.contact_layout import STRING_NODE_INSET   # the cord's points this far inside each bore's end, as the beam's nodes
 
 EXIT_POINT = 6.5e-3       # m below a base vertex: where the cord leaves its joint for the motor
-STRING_NODE_INSET = 0.5e-3   # m: the cord's points this far inside each bore's end (as the beam's nodes)
 CHANNEL_ROOM = 3.0e-3     # m: the least bore a female corner keeps between its cavity's apex and the vertex
 MASS_GRID = 0.5e-3        # m: the voxel pitch of the mass integration (0.05 % on a bead's volume)
 
