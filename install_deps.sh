@@ -8,7 +8,7 @@
 set -euo pipefail
 
 PACKAGES=(yade python3-numpy python3-scipy python3-pandas python3-matplotlib python3-stl python3-pytest python3-distributed
-          calculix-ccx python3-gmsh)
+          calculix-ccx python3-gmsh python3-pint)
 # optional extras, installed only when asked: chromium renders the report to PNG
 if [[ "${1:-}" == "--with-chromium" ]]; then PACKAGES+=(chromium); fi
 

@@ -1,5 +1,7 @@
 """Run the discrepancy workflow on a folder of measured data.
 
+    /usr/bin/python3.11 -m discrepancy import EXPORT... --out DIR/CONDITION --set KEY=VALUE ...
+        (a testing machine's exports -> a condition folder: discrepancy/lab_import/command.py)
     /usr/bin/python3.11 -m discrepancy --measured DIR --out OUT [--config BASE.toml] [--effects a,b,...]
         [--max-runs N] [--resolution fast|default|fine] [--grid-points 3] [--max-effects 1|2] [--cache DIR]
         [--workers N | --scheduler ADDRESS]
@@ -24,6 +26,10 @@ from ccpj.io import write_json, write_text  # noqa: E402
 
 
 def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["import"]:
+        from discrepancy.lab_import.command import main as import_main
+        return import_main(argv[1:])
     from discrepancy import effects as EF
     from discrepancy import workflow as W
     from discrepancy.features import known_quantities

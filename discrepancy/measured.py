@@ -42,14 +42,19 @@ class Condition:
         return [f"{k}={_toml_text(v)}" for k, v in self.settings.items()]
 
 
+def typed_settings(settings: dict) -> dict:
+    """Flat configuration keys with their values typed by the schema ("40" -> 40.0, "true" -> True)."""
+    return {k: (C.PARAMS[k].kind(v) if C.PARAMS[k].kind is not bool else str(v).lower() == "true")
+            for k, v in settings.items()}
+
+
 def conditions_toml(settings: dict) -> str:
     """A condition folder's conditions.toml from its flat keys (the values typed by the schema): what
-    read_condition reads back, and what the synthetic folders and the next test write."""
+    read_condition reads back, and what the synthetic folders, the next test and the import write."""
     sections: dict = {}
-    for k, v in settings.items():
+    for k, v in typed_settings(settings).items():
         s, n = k.split(".", 1)
-        p = C.PARAMS[k]
-        sections.setdefault(s, []).append(f"{n} = {json.dumps(p.kind(v) if p.kind is not bool else str(v).lower() == 'true')}")
+        sections.setdefault(s, []).append(f"{n} = {json.dumps(v)}")
     return "\n".join(f"[{s}]\n" + "\n".join(lines) + "\n" for s, lines in sections.items())
 
 
