@@ -4,7 +4,8 @@
 # checks and returns in well under a second).
 #   YADE 2023.02a and the Debian Python 3.11 stack it runs in; CalculiX (ccx 2.20) and gmsh's Python API for
 #   the finite-element references of fe_reference/ (the single-bead body compliance that bead.body_flexibility
-#   reads is stored there; the FE is rerun by the tests on a coarse mesh).
+#   reads is stored there; the FE is rerun by the tests on a coarse mesh); pint for the units of the measured
+#   exports that `python3 -m discrepancy import` reads.
 set -euo pipefail
 
 PACKAGES=(yade python3-numpy python3-scipy python3-pandas python3-matplotlib python3-stl python3-pytest python3-distributed

@@ -277,3 +277,16 @@ def test_the_workflow_reads_an_imported_export_as_the_folder_it_was_made_from(mo
     assert got["gap_norm_before"] == pytest.approx(direct["gap_norm_before"], rel=1e-3)
     for feature, gap in direct["gap_before"]["a40"].items():
         assert got["gap_before"]["a40"][feature]["measured"] == pytest.approx(gap["measured"], rel=1e-3, abs=1e-6), feature
+
+
+def test_the_conditions_come_from_a_toml_with_set_over_it(tmp_path):
+    toml = tmp_path / "a40.toml"
+    toml.write_text('[test]\ntype = "bending"\npretension_N = 20\n[bead]\ncone_angle_deg = 40\n')
+    out = tmp_path / "m" / "a40"
+    r = run_import(_bh(tmp_path), "--out", out, "--conditions", toml, "--set", "test.pretension_N=50")
+    assert r.returncode == 0, r.stderr
+    assert json.loads((out / "import.json").read_text())["conditions"] == {
+        "test.type": "bending", "test.pretension_N": 50.0, "bead.cone_angle_deg": 40.0}
+    toml.write_text("[test]\npretension_N = -20\n")
+    r = run_import(_bh(tmp_path), "--out", tmp_path / "m" / "b", "--conditions", toml)
+    assert r.returncode == 2 and "test.pretension_N" in r.stderr and len(r.stderr.strip().splitlines()) == 1
