@@ -250,21 +250,26 @@ def model_repeats(tmp_path_factory):
     return root, curves, json.loads((root / "out_direct" / "discrepancy.json").read_text())
 
 
-@pytest.mark.parametrize("layout", ["bluehill2_inch_lbf", "zwick_german", "mts_testsuite"])
+# each: (the repeats -> the exports written, the import's extra flags)
+WORKFLOW_LAYOUTS = {
+    "bluehill2_inch_lbf": (lambda p, sp: [X.bluehill2(p / f"Specimen_RawData_{k}.csv", *s) for k, s in enumerate(sp, 1)], []),
+    "bluehill_universal_kN": (lambda p, sp: [X.bluehill_universal(p / f"s_{k}.csv", *s) for k, s in enumerate(sp, 1)], []),
+    "zwick_german_one_file": (lambda p, sp: [X.zwick(p / "Biegung.TXT", sp)],
+                              ["--displacement-unit", "mm", "--force-unit", "N"]),
+    "mts_testsuite": (lambda p, sp: [X.mts_testsuite(p / f"DAQ_{k}.txt", *s) for k, s in enumerate(sp, 1)], []),
+    "mts_testsuite_quoted": (lambda p, sp: [X.mts_testsuite(p / f"DAQ_{k}.csv", *s, quoted_csv=True)
+                                            for k, s in enumerate(sp, 1)], []),
+    "plain_side_by_side": (lambda p, sp: [X.plain_side_by_side(p / "sheet.csv", sp)], []),
+}
+
+
+@pytest.mark.parametrize("layout", sorted(WORKFLOW_LAYOUTS))
 def test_the_workflow_reads_an_imported_export_as_the_folder_it_was_made_from(model_repeats, layout, tmp_path):
     root, curves, direct = model_repeats
-    exports, extra = [], []
-    for k, c in enumerate(curves, start=1):
-        d, f = c["displacement_mm"].to_numpy(), c["force_N"].to_numpy()
-        t = np.arange(len(d)) * 0.0004                       # 50 mm/s, the model's indenter speed
-        if layout == "bluehill2_inch_lbf":
-            exports.append(X.bluehill2(tmp_path / f"Specimen_RawData_{k}.csv", d, f, t))
-        elif layout == "mts_testsuite":
-            exports.append(X.mts_testsuite(tmp_path / f"DAQ_{k}.txt", d, f, t))
-    if layout == "zwick_german":
-        exports = [X.zwick(tmp_path / "Biegung.TXT", [(c["displacement_mm"].to_numpy(), c["force_N"].to_numpy(),
-                                                       np.arange(len(c)) * 0.0004) for c in curves])]
-        extra = ["--displacement-unit", "mm", "--force-unit", "N"]
+    write, extra = WORKFLOW_LAYOUTS[layout]
+    # 50 mm/s, the model's indenter speed, sampled every 0.02 mm as discrepancy/synthetic.py resamples
+    repeats = [(c["displacement_mm"].to_numpy(), c["force_N"].to_numpy(), np.arange(len(c)) * 0.0004) for c in curves]
+    exports = write(tmp_path, repeats)
     measured = tmp_path / "measured"
     r = run_import(*exports, "--out", measured / "a40", "--set", "bead.cone_angle_deg=40", *extra)
     assert r.returncode == 0, r.stderr
