@@ -23,6 +23,9 @@ judged at equal results.
 same run, instead of the numerics before issue 10: the cost of an extension (issue 30: --with
 bead.body_flexibility=1, target --target-s 180, a default cycle at most 3 min).
 
+--performance runs issue 48's benchmark instead (benchmarks/performance.py: today against commit 0ae1b9b,
+fast and default, the quasi-static checks, two runs sharing the machine; writes docs/performance.md).
+
 --alone runs one case at a time, so that a case can have the machine to itself as a user's single
 run does: the numerics before on one thread (what a run did then), today's numerics on one thread, and
 today's on every core (yade_scripts/yade_env.py: a single run's default now); the ratio is judged on
@@ -62,6 +65,9 @@ def main() -> int:
                     "resolution's, 40 s fast, 300 s default)")
     ap.add_argument("--alone", action="store_true",
                     help="one case at a time; today's numerics also on every core (see above)")
+    if "--performance" in sys.argv[1:]:         # issue 48's benchmark (benchmarks/performance.py), same arguments
+        import performance
+        return performance.main([a for a in sys.argv[1:] if a != "--performance"])
     args = ap.parse_args()
     if args.with_:
         return compare_with(args)
@@ -177,8 +183,9 @@ def worktree(rev: str, runs: Path) -> Path:
     return tree
 
 
-def run_at_commit(tree: Path, name: str, overrides: list[str], runs: Path) -> dict:
-    """One case with the code of a worktree (its own defaults), and today's metrics of its curve."""
+def run_at_commit(tree: Path, name: str, overrides: list[str], runs: Path, env: dict | None = None) -> dict:
+    """One case with the code of a worktree (its own defaults), and today's metrics of its curve; ``env``: more
+    environment for the run (OMP_NUM_THREADS)."""
     out = runs / name
     cmd = [PY, str(tree / "yade_scripts" / "run_test.py"), "--test", "bending", "--out", str(out)]
     for o in overrides:
@@ -186,7 +193,8 @@ def run_at_commit(tree: Path, name: str, overrides: list[str], runs: Path) -> di
     t = time.time()
     out.mkdir(parents=True, exist_ok=True)
     with open(out / "log.txt", "w") as log:
-        proc = subprocess.run(cmd, cwd=tree, stdout=log, stderr=subprocess.STDOUT)
+        proc = subprocess.run(cmd, cwd=tree, stdout=log, stderr=subprocess.STDOUT,
+                              env=dict(os.environ, **env) if env else None)
     rec = read_run_record(out)
     metrics = None
     if proc.returncode == 0 and rec.get("status") == "ok":

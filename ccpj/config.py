@@ -249,8 +249,9 @@ SCHEMA: tuple[Param, ...] = (
           "how the critical step is found: the assembled stiffness of the contacts present, re-evaluated as they "
           "change (contacts), or a bound from every probe loaded, grounded and doubled (grounded_bound)",
           choices=("contacts", "grounded_bound")),
-    Param("numerics.timestep_safety", float, 0.7, "-",
-          "issue 10 (docs/model.md): of the contacts rule's 2 / omega_max, 1.1 blows up and 0.95 holds "
+    Param("numerics.timestep_safety", float, 0.85, "-",
+          "issue 48 (0.7 until then; docs/performance.md: section 2's figures and their half-speed checks hold at "
+          "0.85); issue 10 (docs/model.md): of the contacts rule's 2 / omega_max, 1.1 blows up and 0.95 holds "
           "(rigid beads; compliant, model version 12: 0.9 holds, 0.95 blows up at 40 deg; tests/test_beam_yade.py). Undamped (bead.loss_factor 0), fast, against 0.5 (0.5 until 17 December, "
           "when the resin damping of the drift made 0.6 and 0.8 ring): 0.7 moved E_app by +0.08 / -0.06 % (40 / 90 "
           "deg), the loop by 0.0 / +0.6 %, the 40 deg residual travel by -0.2 % (0.8: -0.6 %; read at 1 % of the "
@@ -282,6 +283,24 @@ SCHEMA: tuple[Param, ...] = (
           "within 0.2 %)",
           "indenter speed in numerics.liftoff_slow_zone_mm, as a fraction of test.indenter_speed_mm_s",
           bounds=(0.0, 1.0, False, True)),
+    Param("numerics.loading_start_ramp_mm", float, 2.0, "mm", "issue 48 (0.5 mm until then, as every stroke end)",
+          "travel over which the loading stroke's speed rises from 5 % to the test's (a quarter sine, ccpj/stroke.py; "
+          "at most a tenth of the stroke, the initial slope's window, where the slope is read)",
+          bounds=_POS),
+    Param("numerics.cruise_speed_factor", float, 3.0, "-",
+          "issue 48 (benchmarks/speed.py, docs/performance.md)",
+          "the bending strokes' middle runs at this times test.indenter_speed_mm_s (ccpj/stroke.py Cruise); the "
+          "initial slope's window, the turnarounds and the liftoff zone keep the test's speed; 1 = off",
+          bounds=(1.0, None, True, None)),
+    Param("numerics.cruise_slow_start_fraction", float, 0.15, "-",
+          "issue 48: the initial slope's window (ccpj/metrics.py initial_slope, 0.1 of the travel) and a margin",
+          "the loading stroke's first fraction kept at the test's speed before the cruise",
+          bounds=(0.0, 1.0, True, True)),
+    Param("numerics.cruise_slow_end_mm", float, 1.0, "mm", "issue 48",
+          "travel either side of the turnaround (the loading's end, the unloading's start) kept at the test's speed",
+          bounds=_NONNEG),
+    Param("numerics.cruise_blend_mm", float, 3.0, "mm", "issue 48 (as numerics.liftoff_blend_mm)",
+          "travel over which the speed rises into the cruise and falls out of it (sin^2)", bounds=_POS),
     Param("numerics.max_energy_drift", float, 0.1, "-",
           "issue 10 (a guard against blow-ups, which grow by orders of magnitude; a 20 mm cycle's books close within 0.4 %)",
           "a run stops when its energy books' residual exceeds this fraction of the indenter's loading work "
@@ -292,7 +311,16 @@ SCHEMA: tuple[Param, ...] = (
           "travel by 24 %, and the string nodes then set the step anyway",
           "mass and inertia of the beads times this (their weight stays the real one): the step grows with its "
           "square root", bounds=(1.0, None, True, None)),
-    Param("numerics.string_density_scale", float, 100.0, "-", "yade-facts.md (x100 left F(20 mm) unchanged, 4.75 vs 4.74 N)",
+    Param("numerics.bead_rotary_inertia_scale", float, 1.0, "-", "issue 48 (benchmarks/speed.py, docs/performance.md)",
+          "the beads' rotary inertia times this on top of numerics.bead_density_scale (their mass not): rotary "
+          "inertia scaling, for when a bead's rocking on its contacts sets the step",
+          bounds=(1.0, None, True, None)),
+    Param("numerics.string_density_scale", float, 400.0, "-",
+          "issue 48 (docs/performance.md; x100 until then, yade-facts.md): at x100 the step was set by the axial "
+          "ringing of the 1 mm cord segment across each joint (1.05e5 1/s at rest, fast 40 deg); at x400 the beads' "
+          "modes set it (7.3e4 / 6.4e4 1/s at 40 / 90 deg) and, with the 2 mm start ramp, E_app, the loss factor, "
+          "F(20 mm) and the residual moved by -0.3 %, 0.0000, -0.3 % and -1.0 % against x100 (fast 40 deg); "
+          "x1600 moved E_app -5.6 % (with the 0.5 mm start)",
           "mass scaling of the string nodes to lift the time step", bounds=_POS),
     Param("numerics.max_overlap_to_half_space", float, 1.5, "-",
           "issue 10 (replaces the 0.05 mm rule of issue 3): ccpj/half_space.py, docs/model.md",
@@ -472,6 +500,10 @@ def _check_bounds(p: Param, v: Any) -> None:
         raise ConfigError(f"{p.key} = {_fmt(v) if isinstance(v, float) else v}: must be {allowed} {p.unit}".rstrip())
 
 
+SAFETY_LIGHT_STRING = 0.7         # numerics.timestep_safety of model versions 10-12, with the string's nodes at x100
+STRING_SCALE_FOR_SAFETY = 400.0   # numerics.string_density_scale from which a larger fraction holds (validate)
+
+
 def validate(cfg: dict) -> dict:
     """Refuse a configuration that cannot exist; returns cfg unchanged."""
     flat = _flatten(cfg)
@@ -480,6 +512,15 @@ def validate(cfg: dict) -> dict:
             raise ConfigError(f"unknown key {key!r}")
     for p in SCHEMA:
         _check_bounds(p, _coerce(p, flat[p.key], "configuration"))
+    # cross-key checks: the step's margin.  Above 0.7 of the critical step the string's nodes must be heavy
+    # enough that their modes (a joint's 1 mm segment, a node pressed on a bore guide, contacts that close between
+    # two evaluations of the step) stay below the beads': the fast 40 deg beam at x100 and 0.85 ran away while it
+    # settled (tip tension 135 N against 50 N at the base, 23 December 2026); at x400 0.95 holds (issue 48)
+    n = cfg["numerics"]
+    if n["timestep_safety"] > SAFETY_LIGHT_STRING and n["string_density_scale"] < STRING_SCALE_FOR_SAFETY:
+        raise ConfigError(f"numerics.timestep_safety = {_fmt(n['timestep_safety'])} with numerics.string_density_scale = "
+                          f"{_fmt(n['string_density_scale'])}: above {SAFETY_LIGHT_STRING:g} needs the string's nodes at "
+                          f"x{STRING_SCALE_FOR_SAFETY:g} or more (or set numerics.timestep_safety <= {SAFETY_LIGHT_STRING:g})")
     # cross-key checks: the bead and string geometry must exist
     BeadGeometry.from_config(cfg)
     b, s = cfg["bead"], cfg["string"]
@@ -565,7 +606,12 @@ def to_toml(cfg: dict) -> str:
 #    of it (fe_reference/single_bead), and the edge-ring probes at least 1 mm (ccpj/bead_compliance.py).  At
 #    model version 10 it took Table S2's E_app from +51..+60 % to -3.7..-2.0 % of the seed's FE, with the loss
 #    factor unchanged near 0.1 (docs/fidelity.md); the numbers of version 12 are in docs/results.md.
-MODEL_VERSION = 12
+# 13: issue 48's numerics (docs/performance.md): the loading starts over a 2 mm ramp (0.5 mm until 12), so that
+#    the initial slope is read on a beam no longer ringing from its start (the fast 40 deg E_app of version 12 rose
+#    by 3.1 % when its speed was halved); the middle of each stroke runs at three times the test's speed
+#    (ccpj/stroke.py Cruise), with the samples at their rate in time; the string's nodes x400 (x100) and the step
+#    at 0.85 (0.7) of the critical.  Every figure in docs/ measured before this version says so.
+MODEL_VERSION = 13
 
 
 def config_hash(cfg: dict) -> str:

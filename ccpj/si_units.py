@@ -57,7 +57,13 @@ class SI:
     liftoff_slow_zone: float      # m
     liftoff_speed_fraction: float
     liftoff_blend: float          # m
+    loading_start_ramp: float     # m
+    cruise_speed_factor: float
+    cruise_slow_start_fraction: float
+    cruise_slow_end: float        # m
+    cruise_blend: float           # m
     bead_density_scale: float
+    bead_rotary_inertia_scale: float
     string_density_scale: float
     overlap_ratio_floor: float    # m
     max_overlap_to_half_space: float
@@ -91,7 +97,9 @@ def si(cfg: dict) -> SI:
         bore_guides_per_ring=n["bore_guides_per_ring"], bore_shear_spring=n["bore_shear_spring"],
         pretension_speed=n["pretension_speed_mm_s"] * mm, liftoff_slow_zone=n["liftoff_slow_zone_mm"] * mm,
         liftoff_speed_fraction=n["liftoff_speed_fraction"], liftoff_blend=n["liftoff_blend_mm"] * mm,
-        bead_density_scale=n["bead_density_scale"],
+        loading_start_ramp=n["loading_start_ramp_mm"] * mm, cruise_speed_factor=n["cruise_speed_factor"], cruise_slow_start_fraction=n["cruise_slow_start_fraction"],
+        cruise_slow_end=n["cruise_slow_end_mm"] * mm, cruise_blend=n["cruise_blend_mm"] * mm,
+        bead_density_scale=n["bead_density_scale"], bead_rotary_inertia_scale=n["bead_rotary_inertia_scale"],
         string_density_scale=n["string_density_scale"], overlap_ratio_floor=n["overlap_ratio_floor_mm"] * mm,
         max_overlap_to_half_space=n["max_overlap_to_half_space"],
         max_overlap_to_probe_radius=n["max_overlap_to_probe_radius"], max_energy_drift=n["max_energy_drift"],

@@ -145,10 +145,11 @@ def test_the_unloading_slows_over_its_last_stretch(short_cycle_90):
 def test_the_contacts_time_step_is_the_real_stability_limit(cli, angle):
     """timestep.py's omega_max from the contacts present: 0.9 of 2 / omega_max stays at rest,
     1.1 of it blows up within 1000 steps (leap-frog's limit is omega dt = 2); so the step is
-    neither a loose bound nor optimistic by more than 10 %, which numerics.timestep_safety = 0.7 covers.
+    neither a loose bound nor optimistic by more than 10 %, which numerics.timestep_safety = 0.85 covers.
     (Rigid beads, model versions 10-11: 0.95 held.  Compliant beads, model version 12, fast: 0.95 blows up at
     40 deg and holds at 90 deg, 0.9 and 0.8 hold at 40 deg (22 December 2026): the linearised contacts are
-    5-10 % optimistic there.)"""
+    5-10 % optimistic there.  Model version 13, the string's nodes x400 so that the beads' modes set the step:
+    0.95 holds at both angles, 1.0 blows up at 40 deg and holds 1000 steps at 90 deg (23 December).)"""
     def grow(fraction):
         res = cli("tests/yade_probes/timestep_limit.py", fraction, angle)
         assert res.returncode == 0, res.stderr[-800:]
@@ -208,3 +209,26 @@ def test_the_log_switch_does_not_change_the_curve(cli, tmp_path):
         rec = json.loads((out / "run.json").read_text())
         assert rec["yade_log"] == ("off while stepping" if name == "off" else "on (CCPJ_YADE_LOG)")
     assert runs["off"] == runs["on"]
+
+
+def test_the_string_nodes_set_the_step_at_x100_and_the_beads_at_x400(cli):
+    """Issue 48: at the string's x100 of model version 12 the highest mode is the axial ringing of the 1 mm cord
+    segment across each joint (most of its strain in the string's segments, most of its kinetic energy in the
+    nodes); at x400 it is a bead rocking on its contacts (fast 40 deg).  top_mode's eigenvector is the same
+    system as contacts_omega's, so their omegas agree."""
+    def mode(*overrides):
+        res = cli("tests/yade_probes/top_mode.py", "40", *overrides)
+        assert res.returncode == 0, res.stderr[-800:]
+        return json.loads(res.stdout.strip().splitlines()[-1])
+    # x100 with model version 12's step fraction (0.85 is refused with it: ccpj/config.py validate)
+    light = mode("numerics.string_density_scale=100", "numerics.timestep_safety=0.7")
+    heavy = mode("numerics.string_density_scale=400")
+    for m in (light, heavy):
+        assert m["omega"] == pytest.approx(m["omega_contacts"], rel=1e-9)
+        shares = [m[f"{c}_strain_share"] for c in ("bead_bead", "string_segment", "string_bore", "indenter")]
+        assert sum(shares) == pytest.approx(1.0, abs=1e-9)
+    assert light["string_segment_strain_share"] > 0.9 and light["string_node_kinetic_share"] > 0.5, light
+    assert heavy["bead_bead_strain_share"] > 0.5 and heavy["string_node_kinetic_share"] < 0.3, heavy
+    assert heavy["bead_rotation_kinetic_share"] > 0.5, heavy
+    # the nodes' mode falls with the root of their mass: x4 takes it below the beads' (about 0.7 of x100's)
+    assert heavy["omega"] < 0.75 * light["omega"]

@@ -49,3 +49,56 @@ def test_the_speed_has_no_step_along_the_stroke(unloading, blend):
     _, v = profile(unloading, blend=blend)
     jumps = np.abs(np.diff(v))
     assert jumps.max() < 0.01 * SPEED, jumps.max() / SPEED
+
+
+# ---- issue 48: the cruise between the measured stretches, and the loading's longer start ramp
+from ccpj.stroke import Cruise, cruise_factor, end_ramp  # noqa: E402
+
+CRUISE = Cruise(factor=3.0, slow_start=3e-3, slow_end=1e-3, blend=3e-3)
+
+
+def test_a_factor_of_one_is_the_stroke_as_before():
+    for done, togo in [(0.0, D_MAX), (2e-3, 18e-3), (10e-3, 10e-3), (19.5e-3, 0.5e-3)]:
+        for unloading in (False, True):
+            assert cruise_factor(Cruise(), done, togo, unloading, ZONE, RAMP) == 1.0
+            assert stroke_speed(SPEED, done, togo, unloading, RAMP, ZONE, FRACTION) == \
+                stroke_speed(SPEED, done, togo, unloading, RAMP, ZONE, FRACTION, cruise=Cruise())
+
+
+def test_the_cruise_keeps_the_measured_stretches_at_the_test_speed():
+    # loading: the slope's window and the turnaround; unloading: the turnaround, the liftoff zone and its blend
+    for done in np.linspace(0, CRUISE.slow_start, 7):
+        assert cruise_factor(CRUISE, done, D_MAX - done, False) == 1.0
+    for togo in np.linspace(0, CRUISE.slow_end, 7):
+        assert cruise_factor(CRUISE, D_MAX - togo, togo, False) == 1.0
+        assert cruise_factor(CRUISE, togo, D_MAX - togo, True, ZONE, RAMP) == 1.0
+    for togo in np.linspace(0, ZONE + RAMP, 7):
+        assert cruise_factor(CRUISE, D_MAX - togo, togo, True, ZONE, RAMP) == 1.0
+    # and runs at the factor in the middle, rising over the blend with no step
+    assert cruise_factor(CRUISE, 10e-3, 10e-3, False) == 3.0
+    assert cruise_factor(CRUISE, 10e-3, 10e-3, True, ZONE, RAMP) == 3.0
+    done = np.arange(0, D_MAX, 1e-6)
+    for unloading in (False, True):
+        f = np.array([cruise_factor(CRUISE, x, D_MAX - x, unloading, ZONE, RAMP) for x in done])
+        assert np.abs(np.diff(f)).max() < 0.01
+        assert f.max() == pytest.approx(3.0)
+
+
+def test_a_stroke_too_short_for_the_cruise_never_cruises():
+    # the axial tests' 1 mm and 0.5 mm strokes, with the slow start a fraction of the stroke (as
+    # protocol.BeamTest.strokes builds it): the 1 mm turnaround stretch covers them
+    for d_max in (1e-3, 0.5e-3):
+        short = Cruise(factor=3.0, slow_start=0.15 * d_max, slow_end=1e-3, blend=3e-3)
+        for x in np.linspace(0, d_max, 11):
+            for unloading in (False, True):
+                assert cruise_factor(short, x, d_max - x, unloading, 0.1 * d_max, 0.1 * d_max) == 1.0
+
+
+def test_the_loading_start_ramp_is_as_long_as_asked_and_the_end_ramp_unchanged():
+    start = 2e-3
+    for done in (0.0, 0.5e-3, 1e-3, 1.9e-3):
+        want = SPEED * max(MIN_FRACTION, math.sin(0.5 * math.pi * done / start))
+        assert end_ramp(SPEED, done, D_MAX - done, RAMP, start) == pytest.approx(want)
+    assert end_ramp(SPEED, 2.1e-3, D_MAX - 2.1e-3, RAMP, start) == SPEED
+    for togo in (0.0, 0.2e-3, 0.4e-3):
+        assert end_ramp(SPEED, D_MAX - togo, togo, RAMP, start) == end_ramp(SPEED, D_MAX - togo, togo, RAMP)

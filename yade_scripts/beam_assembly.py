@@ -86,6 +86,7 @@ class Beam:
     bead_mass: float = 0.0
     bead_inertia: tuple = (0.0, 0.0)                      # (axial, transverse)
     inertia_scale: float = 1.0                            # numerics.bead_density_scale: the clumps carry it, weight does not
+    rotary_inertia_scale: float = 1.0                     # numerics.bead_rotary_inertia_scale: their inertia once more
     centroid_x: float = 0.0                               # in the bead frame
     node_ids: list = field(default_factory=list)          # string nodes, base -> tip
     node_real_mass: list = field(default_factory=list)
@@ -118,8 +119,8 @@ class Beam:
 
     def dynamic_mass(self) -> tuple:
         """(mass, axial inertia, transverse inertia) the clumps carry: the bead's, mass-scaled."""
-        s = self.inertia_scale
-        return s * self.bead_mass, s * self.bead_inertia[0], s * self.bead_inertia[1]
+        s, r = self.inertia_scale, self.rotary_inertia_scale
+        return s * self.bead_mass, s * r * self.bead_inertia[0], s * r * self.bead_inertia[1]
 
     @property
     def tip_id(self) -> int:
@@ -329,6 +330,7 @@ def bead_context(cfg: dict) -> tuple[Beam, dict, dict]:
     probe_mats: dict = {}
     beam.bead_mass, beam.bead_inertia, beam.centroid_x = mass, (i_ax, i_tr), geom.centroid_x
     beam.inertia_scale = s.bead_density_scale
+    beam.rotary_inertia_scale = s.bead_rotary_inertia_scale
     return beam, mats, probe_mats
 
 

@@ -34,7 +34,7 @@ from yade_env import O, rotation_matrix, vec3, wrapper, yade_log_off
 from ccpj.cli import ShapeNotHeld, SimulationError
 from beam_assembly import GRAVITY, Beam
 from ccpj.contact_layout import GUIDE_INSET, plane_strain_modulus
-from ccpj.stroke import cruise_speed, end_ramp
+from ccpj.stroke import Cruise, cruise_factor, cruise_speed, end_ramp
 from ccpj.half_space import InfluenceCache, approach_per_joint, merge_probe_contacts
 from ccpj.material_damping import newton_damping
 from ccpj.string_law import axial_law
@@ -47,7 +47,8 @@ from yade.minieigenHP import Vector3 as V3  # noqa: E402
 MAX_TIP_SAG = 0.5e-3                 # m, after pretension under self-weight
 MAX_TENSION_MISMATCH = 0.02          # tip vs base, at rest
 MAX_BEAD_SPEED = 2.0                 # m/s: anything faster is a blow-up here
-TIMESTEP_RECHECK_SAMPLES = 10       # samples between re-evaluations of the step (timestep.py): ~0.5 mm of travel
+TIMESTEP_RECHECK_SAMPLES = 10       # samples between re-evaluations of the step (timestep.py): ~0.5 mm of travel ...
+TIMESTEP_RECHECK_TRAVEL = 0.5e-3     # m: ... or this much travel, whichever comes first (the cruise's samples lie farther apart)
 # the loading stroke's fractions at which output.contact_maps records every probe contact (20 mm: 0, 5, 10, 20 mm)
 CONTACT_MAP_FRACTIONS = (0.0, 0.25, 0.5, 1.0)
 ENERGY_DRIFT_FLOOR = 5e-3            # J: below this much loading work the books' relative residual is noise (a 1 mm cycle: ~1 mJ)
@@ -402,6 +403,7 @@ class BeamTest:
         # the load cell: which body, along which world axis, moving which way (set by drive())
         self.driven, self.axis, self.direction = beam.indenter_id, 2, -1.0
         self._travel_end = 0.0          # the driven body's travel at the last sample's end (its work's start)
+        self._since_recheck, self._recheck_at = 0, 0.0     # samples and travel since the step was last re-evaluated
         self.energy0: dict = {}         # YADE's energy tallies at the cycle's start (start_cycle)
 
     def drive(self, body_id: int, axis: int, direction: float) -> None:
@@ -618,7 +620,9 @@ class BeamTest:
         self._travel_end = d
         self.samples.append(s)
         self._check_drift(s)
-        if len(self.samples) % TIMESTEP_RECHECK_SAMPLES == 0:
+        self._since_recheck += 1
+        if self._since_recheck >= TIMESTEP_RECHECK_SAMPLES or abs(d - self._recheck_at) >= TIMESTEP_RECHECK_TRAVEL:
+            self._since_recheck, self._recheck_at = 0, d
             self.timestep.update()
         return s
 
@@ -640,16 +644,21 @@ class BeamTest:
 
     def strokes(self, d_max: float, speed: float, sample_every: float, base: dict) -> list[Sample]:
         """Move the driven body d_max out along its direction and back (test.unload), with
-        the speed of ccpj.stroke (quarter-sine ramps over the first and last RAMP of each
-        stroke; the unloading stroke's last numerics.liftoff_slow_zone_mm, at most a tenth of the stroke, at
-        numerics.liftoff_speed_fraction of the speed, entered over numerics.liftoff_blend_mm), sampling
-        every ``sample_every`` of travel."""
+        the speed of ccpj.stroke (quarter-sine ramps over the first and last 0.5 mm of each stroke, the
+        loading's first over numerics.loading_start_ramp_mm; the unloading stroke's last
+        numerics.liftoff_slow_zone_mm, at most a tenth of the stroke, at numerics.liftoff_speed_fraction of the
+        speed, entered over numerics.liftoff_blend_mm; between the stretches the figures are read, the cruise at
+        numerics.cruise_speed_factor times the speed), sampling every ``sample_every`` of travel at the test's
+        speed (farther apart in the cruise, at the same rate in time)."""
         body = O.bodies[self.driven]
         x0 = body.state.pos[self.axis]
         self._sample("loading", 0.0, base, 0.0)
         ramp = min(0.5e-3, 0.1 * d_max)
+        start_ramp = min(self.si.loading_start_ramp, 0.1 * d_max)     # the initial slope's window: ccpj/metrics.py
         slow_zone = min(self.si.liftoff_slow_zone, 0.1 * d_max)
         blend = min(self.si.liftoff_blend, 0.1 * d_max)
+        cruise = Cruise(self.si.cruise_speed_factor, self.si.cruise_slow_start_fraction * d_max,
+                        self.si.cruise_slow_end, self.si.cruise_blend)
         wall0, last_report = time.time(), 0.0
         vtk_next = 0.0
         strokes = (("loading", 1.0), ("unloading", -1.0)) if self.si.unload else (("loading", 1.0),)
@@ -660,9 +669,12 @@ class BeamTest:
                 if togo <= 1e-9 * max(1.0, d_max * 1e3):
                     break
                 done = d if sign > 0 else d_max - d
-                cruise = cruise_speed(speed, togo, sign < 0, blend, slow_zone, self.si.liftoff_speed_fraction)
-                v = end_ramp(cruise, done, togo, ramp)
-                n = max(1, int(round(sample_every / cruise / O.dt)))     # O.dt may have been lowered
+                v_test = cruise_speed(speed, togo, sign < 0, blend, slow_zone, self.si.liftoff_speed_fraction)
+                v = end_ramp(v_test * cruise_factor(cruise, done, togo, sign < 0, slow_zone, blend), done, togo,
+                             ramp, start_ramp if sign > 0 else None)
+                # sample_every of travel at the test's speed: the samples keep their rate in time through the
+                # cruise (as a load cell's), and come that much farther apart there (O.dt may have been lowered)
+                n = max(1, int(round(sample_every / v_test / O.dt)))
                 # The stroke's last sample takes up what is left when less than half a sample would remain:
                 # a load cell averages over its sample interval, and a remainder of a few steps read the
                 # force of one instant of vibration (the fast 90 deg F(20 mm) came out 2.93 N between

@@ -97,9 +97,8 @@ def grounded_bound(beam: Beam) -> dict:
     top = np.array([[beam.indenter_x - (len(beam.bead_ids) - 1) * L, 0.0, geom.outer_radius]])
     rows = _rigid_spring_rows(top, np.array([[0.0, 0.0, 1.0]]), c)
     K += lay.indenter_kn * (rows.T @ rows)
-    s = beam.inertia_scale
-    i_ax, i_tr = beam.bead_inertia
-    w_bead = rigid_body_omega(K, s * beam.bead_mass, [s * i_ax, s * i_tr, s * i_tr])
+    m, i_ax, i_tr = beam.dynamic_mass()
+    w_bead = rigid_body_omega(K, m, [i_ax, i_tr, i_tr])
     w_node = 0.0
     pairs = beam.segment_pairs()
     for j, nid in enumerate(beam.node_ids[:-1]):        # the tip node is in the tip clump
@@ -151,11 +150,25 @@ class DofMap:
             k += len(m)
 
 
-def contacts_omega(beam: Beam) -> float:
-    """omega_max of the assembled system of the contacts present (rule ``contacts``), rad/s."""
+CONTACT_CLASSES = ("bead_bead", "string_segment", "string_bore", "indenter")
+
+
+def _contact_class(i, g, indenter_id: int) -> str:
+    """Which kind of spring an interaction is (top_mode's energy shares)."""
+    name = type(g).__name__
+    if name == "ScGridCoGeom":
+        return "string_bore"
+    if name == "GridNodeGeom6D":
+        return "string_segment"
+    return "indenter" if indenter_id in (i.id1, i.id2) else "bead_bead"
+
+
+def contacts_system(beam: Beam, with_classes: bool = False):
+    """The assembled system of the contacts present: (dofs, J, stiffness, class of each row), so that
+    K = J^T diag(stiffness) J over dofs.mass; None when nothing is free or in contact."""
     dofs = DofMap(beam)
     if dofs.n == 0:
-        return 0.0
+        return None
     owner = {}
 
     def own(bid: int) -> int:
@@ -169,6 +182,7 @@ def contacts_omega(beam: Beam) -> float:
     # rest, 1344 contacts), the per-body assembly below a few of them (assembled from index arrays instead, it
     # was no faster)
     bodies, weights, cps, nrm, kn, ks = [], [], [], [], [], []
+    classes = [] if with_classes else None
     for i in O.interactions.all(True):
         id1, id2, g, ph = i.id1, i.id2, i.geom, i.phys
         if type(g).__name__ == "ScGridCoGeom":
@@ -186,8 +200,10 @@ def contacts_omega(beam: Beam) -> float:
         nrm.append(vec3(g.normal))
         kn.append(ph.kn)
         ks.append(getattr(ph, "ks", 0.0))
+        if classes is not None:
+            classes.append(_contact_class(i, g, beam.indenter_id))
     if not kn:
-        return 0.0
+        return None
     bodies, weights = np.array(bodies), np.array(weights)
     cps, nrm = np.array(cps), np.array(nrm)
     nrm /= np.linalg.norm(nrm, axis=1)[:, None]
@@ -208,10 +224,48 @@ def contacts_omega(beam: Beam) -> float:
             full = np.hstack([d, np.cross(cp3[sel] - np.array(O.bodies[int(bid)].state.pos), d)]) if rigid else d
             J[np.ix_(sel, range(c0, c0 + len(free)))] += w * full[:, free]
     keep = stiff > 0
-    K = J[keep].T @ (stiff[keep, None] * J[keep])
+    rows = np.tile(np.array(classes, dtype=object), 3)[keep] if classes is not None else None
+    return dofs, J[keep], stiff[keep], rows
+
+
+def _mass_normalised(dofs, J, stiff):
     Linv = np.linalg.inv(np.linalg.cholesky(dofs.mass))
-    lam = float(np.linalg.eigvalsh(Linv @ K @ Linv.T).max())
-    return math.sqrt(max(lam, 0.0))
+    return Linv, Linv @ (J.T @ (stiff[:, None] * J)) @ Linv.T
+
+
+def contacts_omega(beam: Beam) -> float:
+    """omega_max of the assembled system of the contacts present (rule ``contacts``), rad/s."""
+    system = contacts_system(beam)
+    if system is None:
+        return 0.0
+    _, A = _mass_normalised(*system[:3])
+    return math.sqrt(max(float(np.linalg.eigvalsh(A).max()), 0.0))
+
+
+def top_mode(beam: Beam) -> dict:
+    """What sets the step: the highest mode of the contacts present, its omega (rad/s), the share of its kinetic
+    energy in the string's nodes (the rest in the beads) and the share of its strain energy in each class of
+    spring (CONTACT_CLASSES).  A diagnosis for benchmarks/speed.py and run.json, not stepped."""
+    system = contacts_system(beam, with_classes=True)
+    if system is None:
+        return {}
+    dofs, J, stiff, classes = system
+    Linv, A = _mass_normalised(dofs, J, stiff)
+    lam, vec = np.linalg.eigh(A)
+    u = Linv.T @ vec[:, -1]                               # the mode in the dofs (mass-normalised)
+    kinetic = u * (dofs.mass @ u)
+    node_cols = [c0 + j for bid, (c0, free, rigid) in dofs.col.items() if not rigid for j in range(len(free))]
+    turn_cols = [c0 + j for bid, (c0, free, rigid) in dofs.col.items() if rigid for j, f in enumerate(free) if f >= 3]
+    strain = stiff * (J @ u) ** 2
+    out = {"omega": math.sqrt(max(float(lam[-1]), 0.0)),
+           "string_node_kinetic_share": float(kinetic[node_cols].sum() / kinetic.sum()),
+           "bead_rotation_kinetic_share": float(kinetic[turn_cols].sum() / kinetic.sum())}
+    for c in CONTACT_CLASSES:
+        out[f"{c}_strain_share"] = float(strain[classes == c].sum() / strain.sum())
+    return out
+
+
+UNCHANGED_RECHECKS = 4     # TimeStep.update: with the contacts' count unchanged, every 4th call evaluates (~2 mm of travel)
 
 
 class TimeStep:
@@ -222,7 +276,9 @@ class TimeStep:
         b = grounded_bound(beam)
         self.record = {"rule": self.rule, "safety": self.safety, "omega_bound": b["omega_max"],
                        "omega_bead": b["omega_bead"], "omega_node": b["omega_node"],
-                       "dt_bound_s": self.safety * 2.0 / b["omega_max"], "evaluations": 0, "lowered": 0}
+                       "dt_bound_s": self.safety * 2.0 / b["omega_max"], "evaluations": 0, "skipped": 0,
+                       "lowered": 0, "largest_lowering": 0.0}
+        self._count, self._unchanged = -1, 0
         self.record["dt_critical_s"] = 2.0 / b["omega_max"]
         O.dt = self.record["dt_bound_s"]
         self.record["dt_s"] = O.dt
@@ -232,6 +288,15 @@ class TimeStep:
         the pretension (the bound's step becomes the contacts' own); afterwards only lower."""
         if self.rule != "contacts":
             return
+        # The assembly reads every contact from Python (20-35 ms); a spring's stiffness is fixed while it lasts,
+        # so while the number of contacts holds only their geometry moves, a slow change: evaluate when the
+        # count changes, and at least every UNCHANGED_RECHECKS calls (the largest lowering of a run is recorded)
+        count = O.interactions.countReal()
+        if not allow_raise and count == self._count and self._unchanged < UNCHANGED_RECHECKS - 1:
+            self._unchanged += 1
+            self.record["skipped"] += 1
+            return
+        self._count, self._unchanged = count, 0
         w = contacts_omega(self.beam)
         self.record["evaluations"] += 1
         if w <= 0:
@@ -240,5 +305,9 @@ class TimeStep:
         if allow_raise or dt < O.dt:
             if dt < O.dt:
                 self.record["lowered"] += 1
+                self.record["largest_lowering"] = max(self.record["largest_lowering"], 1.0 - dt / O.dt)
             O.dt = dt
             self.record.update({"dt_s": O.dt, "omega_contacts": w, "dt_critical_s": 2.0 / w})
+        if allow_raise:
+            # what sets the step at rest, before the strokes (docs/performance.md): which bodies and springs
+            self.record["top_mode_at_rest"] = top_mode(self.beam)

@@ -17,6 +17,11 @@ from pathlib import Path
 # on one thread.)  Cases that share the machine set one thread each: a sweep's, a benchmark's
 # and the discrepancy workflow's runs (sweep/case.py).  Must be set before YADE's libraries load.
 os.environ.setdefault("OMP_NUM_THREADS", str(len(os.sched_getaffinity(0))))
+# Threads that wait sleep instead of spinning (issue 48): on a machine that another run shares, libgomp's
+# spinning threads took cores from the other run's working ones (a hand-started reduced-beam run stepped
+# 18.7k steps in 107 s beside the main job, 5-6 s alone).  benchmarks/performance.py measures two runs side
+# by side with and without it (docs/performance.md); OMP_WAIT_POLICY=active in the environment keeps spinning.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 ROOT = Path(__file__).resolve().parents[1]
 YADE_PY = "/usr/lib/x86_64-linux-gnu/yade-double/py"
