@@ -48,15 +48,15 @@ LIMITS = {"E_app": 0.02, "F20": 0.02, "eta": 0.005, "books": 0.005, "kinetic": 0
 # the levers, each added to the ones before (on today's code; the first row is the baseline's settings)
 LEVERS = [
     ("the baseline's settings", ["numerics.loading_start_ramp_mm=0.5", "numerics.cruise_speed_factor=1",
-                                  "numerics.string_density_scale=100", "numerics.timestep_safety=0.7"]),
-    ("+ string nodes x400", ["numerics.loading_start_ramp_mm=0.5", "numerics.cruise_speed_factor=1",
-                             "numerics.timestep_safety=0.7"]),
-    ("+ step 0.85 of critical", ["numerics.loading_start_ramp_mm=0.5", "numerics.cruise_speed_factor=1"]),
+                                  "numerics.string_density_scale=100"]),
+    ("+ string nodes x400", ["numerics.loading_start_ramp_mm=0.5", "numerics.cruise_speed_factor=1"]),
     ("+ 2 mm start ramp", ["numerics.cruise_speed_factor=1"]),
     ("+ cruise x3 (today)", []),
 ]
-# tried beside today's and not taken (section 3 shows why)
+# tried beside today's and not taken (section 3 shows why; the step at 0.85 of critical: ccpj/config.py
+# numerics.timestep_safety, the two-bead joint ran away with it)
 TRIED = [
+    ("today + the step at 0.85 of critical", ["numerics.timestep_safety=0.85"]),
     ("today + the beads' rotary inertia x4", ["numerics.bead_rotary_inertia_scale=4"]),
     ("today + the beads' mass x1.5", ["numerics.bead_density_scale=3"]),
     ("today with a cruise at x4", ["numerics.cruise_speed_factor=4"]),
@@ -167,8 +167,9 @@ def main(argv=None) -> int:
     page += [""] + verdicts
     if levers:
         page += ["", "## 3. What each lever gave (fast, one at a time on one thread)", "",
-                 "Each of the first five rows adds one lever to the row above, on today's code; the fifth is today's "
-                 "default, and the last three were tried beside it and not taken.  "
+                 "Each of the first four rows adds one lever to the row above, on today's code; the fourth is today's "
+                 "default, and the last four were tried beside it and not taken (the step at 0.85 of critical ran "
+                 "the two-bead joint of yade_scripts/joint_moment.py away while it settled).  "
                  "'Sets the step' is the highest mode of the contacts at rest after the pull "
                  "(yade_scripts/timestep.py top_mode): the share of its kinetic energy in the string's nodes and in "
                  "the beads' rotation, and the spring class that holds most of its strain energy.", "",
@@ -231,13 +232,11 @@ cases run minutes apart in one call, the absolute times those of the hour they r
 
 What the cycle's cost is made of (yade_scripts/timestep.py, docs/model.md): the explicit step is
 `numerics.timestep_safety` x 2 / omega_max, omega_max the highest mode of the contacts present, and a 20 mm
-cycle at 50 mm/s is 0.8 s of simulated time.  Issue 48 moved four things (docs/configuration.md):
+cycle at 50 mm/s is 0.8 s of simulated time.  Issue 48 moved three things (docs/configuration.md):
 
 - **the string's nodes x400** (`numerics.string_density_scale`, 100 before): at x100 the highest mode is the
   axial ringing of the 1 mm cord segment across each joint between its two nodes, above every bead mode; at
   x400 the beads' own modes set the step (section 3, 'sets the step');
-- **the step at 0.85 of the critical** (`numerics.timestep_safety`, 0.7 before; tests/test_beam_yade.py steps
-  the settled beam at 0.9, which holds, and 1.1, which blows up);
 - **a 2 mm start ramp** (`numerics.loading_start_ramp_mm`, 0.5 before): the initial slope is read over the
   first 2 mm of the loading (ccpj/metrics.py), and a beam started within 0.5 mm is still ringing there
   (section 2: the baseline's E_app moves when its speed is halved);

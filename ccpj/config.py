@@ -249,9 +249,10 @@ SCHEMA: tuple[Param, ...] = (
           "how the critical step is found: the assembled stiffness of the contacts present, re-evaluated as they "
           "change (contacts), or a bound from every probe loaded, grounded and doubled (grounded_bound)",
           choices=("contacts", "grounded_bound")),
-    Param("numerics.timestep_safety", float, 0.85, "-",
-          "issue 48 (0.7 until then; docs/performance.md: section 2's figures and their half-speed checks hold at "
-          "0.85); issue 10 (docs/model.md): of the contacts rule's 2 / omega_max, 1.1 blows up and 0.95 holds "
+    Param("numerics.timestep_safety", float, 0.7, "-",
+          "issue 48 tried 0.85 (docs/performance.md): the beam's figures held, but the two-bead joint of "
+          "yade_scripts/joint_moment.py ran away while it settled (tip tension 57.8 N against 50.1 N at the base, "
+          "fast 40 deg, string nodes x400; 0.7 holds), so 0.7 stays; issue 10 (docs/model.md): of the contacts rule's 2 / omega_max, 1.1 blows up and 0.95 holds "
           "(rigid beads; compliant, model version 12: 0.9 holds, 0.95 blows up at 40 deg; tests/test_beam_yade.py). Undamped (bead.loss_factor 0), fast, against 0.5 (0.5 until 17 December, "
           "when the resin damping of the drift made 0.6 and 0.8 ring): 0.7 moved E_app by +0.08 / -0.06 % (40 / 90 "
           "deg), the loop by 0.0 / +0.6 %, the 40 deg residual travel by -0.2 % (0.8: -0.6 %; read at 1 % of the "
@@ -500,10 +501,6 @@ def _check_bounds(p: Param, v: Any) -> None:
         raise ConfigError(f"{p.key} = {_fmt(v) if isinstance(v, float) else v}: must be {allowed} {p.unit}".rstrip())
 
 
-SAFETY_LIGHT_STRING = 0.7         # numerics.timestep_safety of model versions 10-12, with the string's nodes at x100
-STRING_SCALE_FOR_SAFETY = 400.0   # numerics.string_density_scale from which a larger fraction holds (validate)
-
-
 def validate(cfg: dict) -> dict:
     """Refuse a configuration that cannot exist; returns cfg unchanged."""
     flat = _flatten(cfg)
@@ -512,15 +509,6 @@ def validate(cfg: dict) -> dict:
             raise ConfigError(f"unknown key {key!r}")
     for p in SCHEMA:
         _check_bounds(p, _coerce(p, flat[p.key], "configuration"))
-    # cross-key checks: the step's margin.  Above 0.7 of the critical step the string's nodes must be heavy
-    # enough that their modes (a joint's 1 mm segment, a node pressed on a bore guide, contacts that close between
-    # two evaluations of the step) stay below the beads': the fast 40 deg beam at x100 and 0.85 ran away while it
-    # settled (tip tension 135 N against 50 N at the base, 23 December 2026); at x400 0.95 holds (issue 48)
-    n = cfg["numerics"]
-    if n["timestep_safety"] > SAFETY_LIGHT_STRING and n["string_density_scale"] < STRING_SCALE_FOR_SAFETY:
-        raise ConfigError(f"numerics.timestep_safety = {_fmt(n['timestep_safety'])} with numerics.string_density_scale = "
-                          f"{_fmt(n['string_density_scale'])}: above {SAFETY_LIGHT_STRING:g} needs the string's nodes at "
-                          f"x{STRING_SCALE_FOR_SAFETY:g} or more (or set numerics.timestep_safety <= {SAFETY_LIGHT_STRING:g})")
     # cross-key checks: the bead and string geometry must exist
     BeadGeometry.from_config(cfg)
     b, s = cfg["bead"], cfg["string"]
@@ -609,8 +597,8 @@ def to_toml(cfg: dict) -> str:
 # 13: issue 48's numerics (docs/performance.md): the loading starts over a 2 mm ramp (0.5 mm until 12), so that
 #    the initial slope is read on a beam no longer ringing from its start (the fast 40 deg E_app of version 12 rose
 #    by 3.1 % when its speed was halved); the middle of each stroke runs at three times the test's speed
-#    (ccpj/stroke.py Cruise), with the samples at their rate in time; the string's nodes x400 (x100) and the step
-#    at 0.85 (0.7) of the critical.  Every figure in docs/ measured before this version says so.
+#    (ccpj/stroke.py Cruise), with the samples at their rate in time; the string's nodes x400 (x100), so that the
+#    beads' modes set the step.  Every figure in docs/ measured before this version says so.
 MODEL_VERSION = 13
 
 

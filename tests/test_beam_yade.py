@@ -145,7 +145,7 @@ def test_the_unloading_slows_over_its_last_stretch(short_cycle_90):
 def test_the_contacts_time_step_is_the_real_stability_limit(cli, angle):
     """timestep.py's omega_max from the contacts present: 0.9 of 2 / omega_max stays at rest,
     1.1 of it blows up within 1000 steps (leap-frog's limit is omega dt = 2); so the step is
-    neither a loose bound nor optimistic by more than 10 %, which numerics.timestep_safety = 0.85 covers.
+    neither a loose bound nor optimistic by more than 10 %, which numerics.timestep_safety = 0.7 covers.
     (Rigid beads, model versions 10-11: 0.95 held.  Compliant beads, model version 12, fast: 0.95 blows up at
     40 deg and holds at 90 deg, 0.9 and 0.8 hold at 40 deg (22 December 2026): the linearised contacts are
     5-10 % optimistic there.  Model version 13, the string's nodes x400 so that the beads' modes set the step:
@@ -220,8 +220,7 @@ def test_the_string_nodes_set_the_step_at_x100_and_the_beads_at_x400(cli):
         res = cli("tests/yade_probes/top_mode.py", "40", *overrides)
         assert res.returncode == 0, res.stderr[-800:]
         return json.loads(res.stdout.strip().splitlines()[-1])
-    # x100 with model version 12's step fraction (0.85 is refused with it: ccpj/config.py validate)
-    light = mode("numerics.string_density_scale=100", "numerics.timestep_safety=0.7")
+    light = mode("numerics.string_density_scale=100")
     heavy = mode("numerics.string_density_scale=400")
     for m in (light, heavy):
         assert m["omega"] == pytest.approx(m["omega_contacts"], rel=1e-9)

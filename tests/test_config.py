@@ -134,10 +134,3 @@ def test_material_damping_is_the_loss_factor_per_cycle():
     with pytest.raises(ValueError):
         newton_damping(0.7)
 
-
-def test_a_large_step_fraction_with_light_string_nodes_is_refused():
-    """Issue 48: numerics.timestep_safety above 0.7 needs the string's nodes at x400 or more (validate)."""
-    with pytest.raises(C.ConfigError, match=r"numerics.timestep_safety = 0.85 with numerics.string_density_scale = 100"):
-        C.load(None, ["numerics.string_density_scale=100"])
-    C.load(None, ["numerics.string_density_scale=100", "numerics.timestep_safety=0.7"])
-    C.load(None, ["numerics.string_density_scale=800", "numerics.timestep_safety=0.9"])

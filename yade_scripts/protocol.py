@@ -46,6 +46,8 @@ from yade.minieigenHP import Vector3 as V3  # noqa: E402
 # stability limits (issue 3)
 MAX_TIP_SAG = 0.5e-3                 # m, after pretension under self-weight
 MAX_TENSION_MISMATCH = 0.02          # tip vs base, at rest
+PULL_TOLERANCE = 0.002               # the pretension pull ends within this fraction of the target ...
+TOP_UPS = 2                          # ... and resumes at most this often when settling took the beam out of it
 MAX_BEAD_SPEED = 2.0                 # m/s: anything faster is a blow-up here
 TIMESTEP_RECHECK_SAMPLES = 10       # samples between re-evaluations of the step (timestep.py): ~0.5 mm of travel ...
 TIMESTEP_RECHECK_TRAVEL = 0.5e-3     # m: ... or this much travel, whichever comes first (the cruise's samples lie farther apart)
@@ -463,11 +465,12 @@ class BeamTest:
         chunk = max(1, int(2e-4 / O.dt))
         t0 = O.time
         threaded_mm = self._thread_at_tension(target) * 1e3 if target > 0 else 0.0
-        if target > 0:
+
+        def pull() -> None:
             while True:
                 T = self.mon.tension_base()
                 err = target - T
-                if abs(err) < 0.002 * target:
+                if abs(err) < PULL_TOLERANCE * target:
                     break
                 # proportional approach: the last 20 % of the force slows the pull
                 anchor.state.vel = V3(-v_max * float(np.clip(err / (0.2 * target), -1, 1)), 0, 0)
@@ -475,7 +478,9 @@ class BeamTest:
                 self.mon.check_overlap(self.mon.contacts(), f"pretension at {T:.2f} N")
                 if O.time - t0 > 5 * target / k_string / v_max + 0.5:
                     raise SimulationError(f"pretension: reached {T:.2f} N of {target:.2f} N in {O.time - t0:.2f} s")
-        anchor.state.vel = V3(0, 0, 0)
+            anchor.state.vel = V3(0, 0, 0)
+        if target > 0:
+            pull()
         # the sag under self-weight is measured from the jammed beam (the pull seats and shortens it)
         self.tip_rest = self.mon.tip_height(self.gravity_axis)
         self.beam.set_gravity(GRAVITY if self.si.gravity else 0.0, self.gravity_axis)
@@ -492,6 +497,15 @@ class BeamTest:
         if target > 0:
             self.timestep.update(allow_raise=True)
         self.settle()
+        # as the motor does before a test: the settled beam's tension back within the pull's band when settling
+        # took it out (a hysteretic string unloads as the beads seat under gravity: 49.73 N of 50 at rest,
+        # default 90 deg, loss factor 0.2, model version 13)
+        for _ in range(TOP_UPS):
+            if target <= 0 or abs(self.mon.tension_base() - target) < PULL_TOLERANCE * target:
+                break
+            pull()
+            self.checks["pretension"]["top_ups"] = self.checks["pretension"].get("top_ups", 0) + 1
+            self.settle()
 
     def misalignment_sag(self) -> float:
         """m: how far the tip may move along gravity when every joint's seating gap closes
