@@ -142,7 +142,10 @@ def write_report(result: dict, conditions, model, out: Path) -> Path:
     for key, p in result["parameters"].items():
         iv = (f"; the data cannot reject {p['interval'][0]:.4g} to {p['interval'][1]:.4g} at {p['level']:.0%}"
               + "".join(f", run at {e['value']:.4g}: chi2 {e['chi2']:.3g} ({'agrees' if e['within'] else 'does not agree'})"
-                        for e in p.get("check_runs", {}).values())) if "interval" in p else ""
+                        for e in p.get("check_runs", {}).values())
+              + ("; the surrogate between the runs rejects the calibrated value itself, so the interval is "
+                 "stretched to it and is not the model's" if p.get("surrogate_rejects_value") else "")) \
+            if "interval" in p else ""
         parts.append(f"<p>calibrated ({html.escape(p['effect'])}): <b>{html.escape(key)} = "
                      f"{html.escape(_with_unit(p['value'], p['unit']))}</b> (bounds {p['bounds'][0]:g} to "
                      f"{p['bounds'][1]:g}{html.escape(iv)})</p>")

@@ -218,16 +218,21 @@ def interval(effect, evaluated: list, measured: dict, value: float, level: float
     v, total = prof
     delta = rejection_delta(null, effect.name, level)
     inside = total <= total.min() + delta
-    j = int(np.argmin(np.abs(np.log(v / value) if effect.log_scale else v - value)))
-    if not inside[j]:
-        j = int(np.argmin(total))
+    at_value = int(np.argmin(np.abs(np.log(v / value) if effect.log_scale else v - value)))
+    j = at_value if inside[at_value] else int(np.argmin(total))
     a = b = j
     while a > 0 and inside[a - 1]:
         a -= 1
     while b < len(v) - 1 and inside[b + 1]:
         b += 1
+    # The calibrated value is the best of the runs themselves; where the surrogate, interpolated between runs,
+    # rejects it, the surrogate is not the model there (its least lies between runs that disagree with it), and
+    # the interval reaches the calibrated value rather than exclude the estimate it belongs to (issue 48: with
+    # the string's loss pinned by a tensile test, the surrogate's stretch was 0.042-0.04425 about a fit of
+    # 0.03975, and the runs at both its ends had chi^2 92-97 against its bound 58)
+    a, b = min(a, at_value), max(b, at_value)
     return {"interval": [float(f"{v[a]:.4g}"), float(f"{v[b]:.4g}")], "level": level, "delta_chi2": delta,
-            "chi2_min_surrogate": float(total.min()),
+            "chi2_min_surrogate": float(total.min()), "surrogate_rejects_value": bool(not inside[at_value]),
             "open_at": [side for side, k in (("low", a == 0), ("high", b == len(v) - 1)) if k]}
 
 
