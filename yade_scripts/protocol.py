@@ -46,8 +46,10 @@ from yade.minieigenHP import Vector3 as V3  # noqa: E402
 # stability limits (issue 3)
 MAX_TIP_SAG = 0.5e-3                 # m, after pretension under self-weight
 MAX_TENSION_MISMATCH = 0.02          # tip vs base, at rest
+PULL_DAMPING = 0.3                   # NewtonIntegrator's damping while the string is pulled and the beam settles
 PULL_TOLERANCE = 0.002               # the pretension pull ends within this fraction of the target ...
-TOP_UPS = 2                          # ... and resumes at most this often when settling took the beam out of it
+REST_TOLERANCE = 0.005               # ... and resumes, at most TOP_UPS times, when the settled beam's tension is
+TOP_UPS = 2                          # farther than this from it (chosen: 0.25 N at 50 N, a motor's force control)
 MAX_BEAD_SPEED = 2.0                 # m/s: anything faster is a blow-up here
 TIMESTEP_RECHECK_SAMPLES = 10       # samples between re-evaluations of the step (timestep.py): ~0.5 mm of travel ...
 TIMESTEP_RECHECK_TRAVEL = 0.5e-3     # m: ... or this much travel, whichever comes first (the cruise's samples lie farther apart)
@@ -456,7 +458,7 @@ class BeamTest:
         tension has held at the target, then hold."""
         target = self.si.pretension
         nw = newton()
-        nw.damping = 0.3                    # the pull is not part of the measured cycle
+        nw.damping = PULL_DAMPING           # the pull is not part of the measured cycle
         # As in the seed's FE, the beads start aligned and the string is pulled first;
         # gravity comes on once the beam is jammed (a loose chain would just fall).
         anchor = O.bodies[self.beam.anchor_id]
@@ -497,12 +499,13 @@ class BeamTest:
         if target > 0:
             self.timestep.update(allow_raise=True)
         self.settle()
-        # as the motor does before a test: the settled beam's tension back within the pull's band when settling
-        # took it out (a hysteretic string unloads as the beads seat under gravity: 49.73 N of 50 at rest,
-        # default 90 deg, loss factor 0.2, model version 13)
+        # as the motor does before a test: the settled beam's tension back to the target when settling took it
+        # out of REST_TOLERANCE (a hysteretic string unloads as the beads seat under gravity: 49.73 N of 50 at
+        # rest, default 90 deg, loss factor 0.2, model version 13)
         for _ in range(TOP_UPS):
-            if target <= 0 or abs(self.mon.tension_base() - target) < PULL_TOLERANCE * target:
+            if target <= 0 or abs(self.mon.tension_base() - target) < REST_TOLERANCE * target:
                 break
+            nw.damping = PULL_DAMPING           # settle() left the cycle's own (none): the top-up is damped as the pull
             pull()
             self.checks["pretension"]["top_ups"] = self.checks["pretension"].get("top_ups", 0) + 1
             self.settle()
