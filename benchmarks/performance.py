@@ -189,6 +189,32 @@ def main(argv=None) -> int:
                             f"{mode_text(ts.get('top_mode_at_rest', {}))} | {m['apparent_bending_modulus_MPa']:.2f} | "
                             f"{m['loss_factor']:.4f} | {m['force_at_max_displacement_N']:.4f} | "
                             f"{m['residual_displacement_mm']:.4f} | {kinetic_share(args.runs / x['name'], m) * 100:.2f} % |")
+    split_rows = []
+    for r, a in pairs:
+        for who in ("base", "now"):
+            x = res.get(f"{who}_{r}_{a}")
+            if x is not None and x["status"] == "ok":
+                split_rows.append(time_split(args.runs / x["name"], f"{r} {a} deg", LABEL[who].format(b=args.baseline),
+                                             x["record"]))
+    if split_rows:
+        page += ["", "## Where the cycle's time goes", "",
+                 "Simulated time (ms) of each stretch of the cycle, from curve.csv's time_s: the measured stretches "
+                 "(the loading's first 3 mm, the turnaround from 19 mm down and back, the unloading's last 3 mm, "
+                 "where the liftoff is read) run at the test's speed; the middles are where the cruise runs.  "
+                 "'Bound' is the most any cruise could give: the baseline's simulated time over the measured "
+                 "stretches' alone, times the step's gain.", "",
+                 "| case | code | cycle ms | loading 0-3 mm | middles | turnaround | unloading 3-0 mm | samples | "
+                 "wall before the cycle s | bound on the cycle's speed-up |",
+                 "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+        base_ms = {}
+        for row in split_rows:
+            if row["code"].startswith("baseline"):
+                base_ms[row["case"]] = (row["total"], row["dt"])
+            b = base_ms.get(row["case"])
+            bound = (b[0] / row["measured"] * row["dt"] / b[1]) if b and not row["code"].startswith("baseline") else None
+            page.append(f"| {row['case']} | {row['code']} | {row['total']:.0f} | {row['start']:.0f} | {row['middle']:.0f} | "
+                        f"{row['turn']:.0f} | {row['liftoff']:.0f} | {row['samples']} | {row['pre_wall']:.1f} | "
+                        + (f"{bound:.2f}x in steps |" if bound else "|"))
     if shared:
         alone = {row["threads"]: row["wall_s"] for row in shared if row["scenario"].startswith("alone")
                  and row["policy"] == "passive"}
@@ -273,6 +299,23 @@ def compare(x: dict, y: dict) -> tuple[bool, str]:
     good &= max(books) <= LIMITS["books"]
     parts.append(f"books {max(books) * 100:.3f} %")
     return good, ("within the limits" if good else "**NOT within the limits**") + ": " + "; ".join(parts)
+
+
+def time_split(folder: Path, case: str, code: str, rec: dict) -> dict:
+    """Simulated time (ms) of the cycle's stretches (section 'Where the cycle's time goes')."""
+    c = pd.read_csv(folder / "curve.csv", usecols=["time_s", "phase", "displacement_mm"])
+    load, unload = c[c.phase == "loading"], c[c.phase == "unloading"]
+    d_max = float(c.displacement_mm.max())
+
+    def span(df, a, b):
+        s = df[(df.displacement_mm >= a) & (df.displacement_mm <= b)]
+        return 1e3 * float(s.time_s.max() - s.time_s.min()) if len(s) > 1 else 0.0
+    row = {"case": case, "code": code, "total": 1e3 * float(c.time_s.max()), "start": span(load, 0, 3),
+           "middle": span(load, 3, d_max - 1) + span(unload, 3, d_max - 1),
+           "turn": span(load, d_max - 1, d_max) + span(unload, d_max - 1, d_max), "liftoff": span(unload, 0, 3),
+           "samples": len(c), "pre_wall": rec["wall_time_s"] - rec["cycle_wall_s"], "dt": rec["dt_s"]}
+    row["measured"] = row["start"] + row["turn"] + row["liftoff"]
+    return row
 
 
 def kinetic_share(folder: Path, metrics: dict) -> float:
