@@ -27,6 +27,7 @@ twice (2.2x) the wall time of a run alone.  Exit 1 when one is missed; the page 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import subprocess
 import sys
@@ -74,6 +75,8 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "performance.md")
     ap.add_argument("--no-shared", action="store_true", help="skip item 4 (two runs side by side)")
     ap.add_argument("--no-levers", action="store_true", help="skip item 3 (the levers one by one)")
+    ap.add_argument("--page-only", action="store_true",
+                    help="run nothing: write the page from the run folders and shared.json of an earlier run")
     args = ap.parse_args(argv)
     args.runs.mkdir(parents=True, exist_ok=True)
     tree = worktree(args.baseline, args.runs)
@@ -93,21 +96,32 @@ def main(argv=None) -> int:
         timed[f"now_{r}_{a}"] = over
         slow[f"base_{r}_{a}_half"] = over + [HALF_SPEED]
         slow[f"now_{r}_{a}_half"] = over + [HALF_SPEED]
-    print(f"1. timed, one at a time on one thread ({len(timed)} runs)", flush=True)
-    res = run_cases(timed, args.runs, workers=1, runner=runner)
-    print(f"2. the speed halved, two at a time ({len(slow)} runs, not timed)", flush=True)
-    res.update(run_cases(slow, args.runs, workers=2, runner=runner))
     levers = {}
     if not args.no_levers:
         for a in args.angles:
             for k, (label, over) in enumerate(LEVERS + TRIED):
                 levers[f"lever{k}_fast_{a}"] = [f"bead.cone_angle_deg={a}", "numerics.resolution=fast"] + over
-        print(f"3. the levers one by one, one at a time on one thread ({len(levers)} runs)", flush=True)
-        res.update(run_cases(levers, args.runs, workers=1, runner=runner))
-    shared = [] if args.no_shared else shared_machine(args.runs)
+    shared_file = args.runs / "shared.json"
+    if args.page_only:
+        res = {name: read_back(args.runs / name) for name in {**timed, **slow, **levers}}
+        shared = json.loads(shared_file.read_text()) if shared_file.is_file() and not args.no_shared else []
+    else:
+        print(f"1. timed, one at a time on one thread ({len(timed)} runs)", flush=True)
+        res = run_cases(timed, args.runs, workers=1, runner=runner)
+        print(f"2. the speed halved, two at a time ({len(slow)} runs, not timed)", flush=True)
+        res.update(run_cases(slow, args.runs, workers=2, runner=runner))
+        if levers:
+            print(f"3. the levers one by one, one at a time on one thread ({len(levers)} runs)", flush=True)
+            res.update(run_cases(levers, args.runs, workers=1, runner=runner))
+        shared = [] if args.no_shared else shared_machine(args.runs)
+        if shared:
+            with atomic_path(shared_file) as tmp:
+                Path(tmp).write_text(json.dumps(shared, indent=1))
 
+    minutes = (time.time() - t0) / 60 if not args.page_only else None
     ok, page = True, [PAGE_HEAD.format(baseline=args.baseline, date=time.strftime("%d %B %Y"),
-                                       minutes=(time.time() - t0) / 60)]
+                                       took=f"the benchmark took {minutes:.0f} min" if minutes is not None else
+                                       "the page written again from that run's folders, --page-only")]
     page += ["## 1. Cost, side by side in one run", "",
              "One case at a time, one thread each; wall time of the whole run (what a user waits for) and of the "
              "cycle alone; steps and step of the cycle; cost per body and step of the cycle.", "",
@@ -134,7 +148,10 @@ def main(argv=None) -> int:
              "Each figure of today's cycle against the baseline's at the same speed (50 mm/s), against the "
              "baseline's with the speed halved (the nearer of the two to quasi-static), and today's with the speed "
              "halved against today's (the quasi-static check).  Limits: E_app and F(20 mm) 2 %, loss factor "
-             "0.005, residual travel 3 % or 0.01 mm, books' residual 0.5 % of the loading work.", "",
+             "0.005, residual travel 3 % or 0.01 mm, books' residual 0.5 % of the loading work.  The verdict is "
+             "taken on today's own half-speed check and against the baseline at half speed: where the baseline "
+             "fails its own half-speed check (its line below), its figures at 50 mm/s carry a dynamic error, and "
+             "today's cannot both agree with them and be quasi-static; that comparison is shown, not judged.", "",
              "| case | run | E_app MPa | loss factor | F(20 mm) N | residual mm | books % | peak KE / loading work |",
              "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     verdicts = []
@@ -152,6 +169,9 @@ def main(argv=None) -> int:
                         f"{m['loss_factor']:.4f} | {m['force_at_max_displacement_N']:.4f} | "
                         f"{m['residual_displacement_mm']:.4f} | "
                         f"{rec['energy_books']['residual_fraction_of_loading_work'] * 100:+.3f} | {ke * 100:.2f} % |")
+        good, text = compare(runs["base_half"], runs["base"])
+        verdicts.append(f"- {r} {a} deg, the baseline's own quasi-static check (shown, not judged): baseline at half "
+                        f"speed against the baseline: {text}")
         for against, label in (("base", "today against the baseline"),
                                ("base_half", "today against the baseline at half speed"),
                                ("now_half_rev", "quasi-static: today at half speed against today")):
@@ -251,7 +271,7 @@ LABEL = {"base": "baseline {b}", "base_half": "baseline {b}, half speed", "now":
 
 PAGE_HEAD = """# Performance: what a bending cycle costs, and why its figures hold
 
-Written by `benchmarks/performance.py` ({date}; the benchmark took {minutes:.0f} min): today's code and
+Written by `benchmarks/performance.py` ({date}; {took}): today's code and
 numerics against the code of commit {baseline} (issue 48's baseline), side by side in one run on this machine.
 This machine's speed moves by tens of per cent within an hour (docs/model.md, 'Speed'): the ratios are of
 cases run minutes apart in one call, the absolute times those of the hour they ran in.
@@ -299,6 +319,14 @@ def compare(x: dict, y: dict) -> tuple[bool, str]:
     good &= max(books) <= LIMITS["books"]
     parts.append(f"books {max(books) * 100:.3f} %")
     return good, ("within the limits" if good else "**NOT within the limits**") + ": " + "; ".join(parts)
+
+
+def read_back(folder: Path) -> dict:
+    """A case of an earlier run, as run_cases returns it (--page-only)."""
+    rec = read_run_record(folder)
+    m = folder / "metrics.json"
+    return {"name": folder.name, "status": rec.get("status", "missing"), "record": rec or {},
+            "metrics": json.loads(m.read_text()) if m.is_file() else None, "skipped": True, "wall_s": 0.0}
 
 
 def time_split(folder: Path, case: str, code: str, rec: dict) -> dict:
