@@ -197,7 +197,13 @@ class Deployer:
         st = self.state()
         books = t.energy_books()
         last, b = t.samples[-1], t.base_energy
-        tb, tt = t.mon.tension_base(), t.mon.tension_tip()
+        # the tensions the motor's load cell and the tip read over the hold's second half: the held beam and cord
+        # ring undamped after the pull (+-0.5 N at 50 Hz on the fast 4-bead chain, string nodes x400, model
+        # version 13), and one instant of that ring is not the tension the motor holds
+        hold = [x for x in t.samples if x.phase == "hold"]
+        late = hold[len(hold) // 2:] or t.samples[-1:]
+        tb = float(np.mean([x.string_tension_N for x in late]))
+        tt = float(np.mean([x.tip_tension_N for x in late]))
         caught = tb > 0 and (tb - tt) / tb > CAUGHT_FRACTION
         # a joint left unseated is the first thing wrong with the beam; a seated beam whose cord holds less at the
         # tip than the motor pulls has it caught in the bores
@@ -210,7 +216,7 @@ class Deployer:
             "joints_seated": st["joints_seated"], "joints": st["joints"], "unseated_joints": st["unseated_joints"],
             "per_joint": [{"gap_mm": j["gap"] * 1e3, "offset_mm": j["offset"] * 1e3,
                            "angle_deg": math.degrees(j["angle"])} for j in st["per_joint"]],
-            "tension_motor_N": tb, "tension_tip_N": tt,
+            "tension_motor_N": tb, "tension_tip_N": tt, "tension_motor_at_end_N": t.mon.tension_base(),
             "pull_travel_mm": t.samples[-1].displacement_mm,
             "pull_work_J": books["indenter_work_J"],
             "stored_string_J": last.string_energy_J - b["string"],
