@@ -25,5 +25,5 @@ def cli():
 
 
 def pytest_configure(config):
-    # tests too long for the suite's 20-minute budget (tests/run.sh leaves them out; run them with -m long)
-    config.addinivalue_line("markers", "long: longer than the suite's budget allows; bash tests/run.sh -m long")
+    # the longest tests: tests/run.sh runs them with the rest (CI's 30 min budget); -m "not long" leaves them out
+    config.addinivalue_line("markers", "long: minutes each; bash tests/run.sh -m \"not long\" leaves them out")
