@@ -78,9 +78,11 @@ def end_ramp(cruise: float, done: float, togo: float, ramp: float, start_ramp: f
 
 def stroke_speed(speed: float, done: float, togo: float, unloading: bool, ramp: float,
                  slow_zone: float = 0.0, slow_fraction: float = 1.0, blend: float | None = None,
-                 cruise: Cruise = Cruise()) -> float:
+                 cruise: Cruise = Cruise(), start_ramp: float | None = None) -> float:
     """Speed (m/s) with ``done`` travelled and ``togo`` left of the stroke (m); the blend into the slow
-    zone is ``blend`` long (the ramp's length when None); ``cruise``: the faster middle (module text)."""
+    zone is ``blend`` long (the ramp's length when None); ``cruise``: the faster middle (module text);
+    ``start_ramp``: the stroke's start ramp when it is not ``ramp`` long (end_ramp)."""
     blend = ramp if blend is None else blend
     boost = cruise_factor(cruise, done, togo, unloading, slow_zone, blend)
-    return end_ramp(boost * cruise_speed(speed, togo, unloading, blend, slow_zone, slow_fraction), done, togo, ramp)
+    return end_ramp(boost * cruise_speed(speed, togo, unloading, blend, slow_zone, slow_fraction), done, togo, ramp,
+                    start_ramp)

@@ -34,7 +34,7 @@ from yade_env import O, rotation_matrix, vec3, wrapper, yade_log_off
 from ccpj.cli import ShapeNotHeld, SimulationError
 from beam_assembly import GRAVITY, Beam
 from ccpj.contact_layout import GUIDE_INSET, plane_strain_modulus
-from ccpj.stroke import Cruise, cruise_factor, cruise_speed, end_ramp
+from ccpj.stroke import Cruise, cruise_speed, stroke_speed
 from ccpj.half_space import InfluenceCache, approach_per_joint, merge_probe_contacts
 from ccpj.material_damping import newton_damping
 from ccpj.string_law import axial_law
@@ -687,8 +687,8 @@ class BeamTest:
                     break
                 done = d if sign > 0 else d_max - d
                 v_test = cruise_speed(speed, togo, sign < 0, blend, slow_zone, self.si.liftoff_speed_fraction)
-                v = end_ramp(v_test * cruise_factor(cruise, done, togo, sign < 0, slow_zone, blend), done, togo,
-                             ramp, start_ramp if sign > 0 else None)
+                v = stroke_speed(speed, done, togo, sign < 0, ramp, slow_zone, self.si.liftoff_speed_fraction, blend,
+                                 cruise, start_ramp if sign > 0 else None)
                 # sample_every of travel at the test's speed: the samples keep their rate in time through the
                 # cruise (as a load cell's), and come that much farther apart there (O.dt may have been lowered)
                 n = max(1, int(round(sample_every / v_test / O.dt)))
