@@ -46,13 +46,13 @@ _POS = (0.0, None, False, None)          # > 0
 _NONNEG = (0.0, None, True, None)        # >= 0
 _POS_INT = (1, None, True, None)         # >= 1
 
-TEST_TYPES = ("bending", "tensile", "compressive", "deploy", "lattice")
+TEST_TYPES = ("bending", "tensile", "compressive", "deploy", "lattice", "vibration")
 LATTICE_STAGES = ("deploy", "load", "collapse", "redeploy")
 PULL_ORDERS = ("together", "one_by_one")
 STARTS = ("ideal", "deployed")
 RESOLUTIONS = ("fast", "default", "fine")
 STRING_LAWS = ("linear", "ogden", "hysteretic")
-STRING_MODELS = ("chain", "tendon")
+STRING_MODELS = ("auto", "chain", "tendon")
 ELASTIC_STRING_LAWS = ("linear", "ogden")
 
 # Default travel of each test (definitions.md "Tests"): bending 20 mm (Text S1),
@@ -113,14 +113,17 @@ SCHEMA: tuple[Param, ...] = (
           "issue 11: linear (the Ogden tangent at 50 N), ogden (Text S5, Table S3), hysteretic (an Iwan stack on "
           "string.hysteretic_base_law); ccpj/string_law.py",
           "axial law of the string elements", choices=STRING_LAWS),
-    Param("string.model", str, "chain", "-",
-          "issue 41: chain = model versions 1-13 (yade_scripts/string_elements.py, cylinders held in the bores by "
+    Param("string.model", str, "auto", "-",
+          "issue 42: auto = the tendon for a vibration test from the seated start (its frictionless control beam "
+          "kept its energy within 0.3 %, the chain's drifted -3.9 / +1.4 / -1.9 % at step safety 0.7 / 0.5 / 0.25: "
+          "docs/vibration.md), the chain otherwise; issue 41: chain = model versions 1-13 (yade_scripts/string_elements.py, cylinders held in the bores by "
           "guide spheres); tendon = the lattice's frictionless cord (ccpj/tendon.py), which the open FE beam's cord "
           "is too (fe_reference/beam): at 6 mm of the 5-bead 40 deg beam the chain carried 58.8 N across the base "
           "joint and 54.5 N beyond it against 51.0 N at the base, with its bores frictionless "
           "(docs/beam_fe_reference.md)",
           "how the beam's cord is modelled: a chain of elements held in the bores by guides, or one frictionless "
-          "tendon through the bore ends with one tension (bending tests, linear and Ogden laws)",
+          "tendon through the bore ends with one tension (bending and vibration tests, linear and Ogden laws); auto "
+          "picks (recorded resolved)",
           choices=STRING_MODELS),
     Param("string.hysteretic_base_law", str, "linear", "-", "issue 11 (linear: the default model's law, so that "
           "string.loss_factor = 0 is today's model)",
@@ -236,6 +239,54 @@ SCHEMA: tuple[Param, ...] = (
           "a beam gives when one of its interfaces opens by more than this ...", bounds=_POS),
     Param("lattice.give_angle_deg", float, 1.0, "deg", "chosen: five times deploy.seated_angle_deg",
           "... or turns by more than this", bounds=_POS),
+    # -- vibration (issue 42; ccpj/vibration.py, yade_scripts/vibration.py) ----
+    Param("vibration.excitation", str, "release", "-", "issue 42",
+          "how the jammed beam is set ringing: release (the indenter pushes the tip to vibration.amplitude_mm and "
+          "is withdrawn at once), hammer (a half-sine force pulse of vibration.impulse_mNs at the indenter's "
+          "place), harmonic (a sine force of vibration.force_amplitude_N there, stepped through "
+          "vibration.frequencies_Hz)", choices=("release", "hammer", "harmonic")),
+    Param("vibration.amplitude_mm", float, 1.0, "mm",
+          "chosen: half of E_app's 2 mm window, where the quasi-static curve is still the initial branch",
+          "release: how far the indenter pushes the tip before it is withdrawn", bounds=_POS),
+    Param("vibration.impulse_mNs", float, 1.0, "mN s",
+          "chosen: about 0.5 mm of tip swing on the 11-bead 40 deg beam at 50 N",
+          "hammer: the pulse's impulse", bounds=_POS),
+    Param("vibration.pulse_ms", float, 0.5, "ms",
+          "chosen: under a tenth of the 5-bead beam's period, so that the pulse reads as a blow",
+          "hammer: the half-sine pulse's duration", bounds=_POS),
+    Param("vibration.periods", int, 20, "-", "issue 42 (a ring-down of 20 periods)",
+          "how many periods of the first mode the beam rings after the release or the blow", bounds=_POS_INT),
+    Param("vibration.max_time_s", float, 2.0, "s", "chosen: 20 periods of a 10 Hz beam",
+          "the ring-down stops here if it has not rung vibration.periods by then (a beam whose joints stick "
+          "stops ringing)", bounds=_POS),
+    Param("vibration.sample_rate_kHz", float, 10.0, "kHz",
+          "chosen: 50 samples a period of the 5-bead beam's first mode (about 200 Hz)",
+          "rate at which the ring-down and the response are recorded", bounds=_POS),
+    Param("vibration.force_amplitude_N", float, 0.2, "N",
+          "chosen: a few tenths of a millimetre at resonance on the 5-bead beam", "harmonic: the sine force's amplitude",
+          bounds=_POS),
+    Param("vibration.frequencies_Hz", str, "", "-", "chosen per beam: round a release run's f1",
+          "harmonic: the drive frequencies, comma separated, stepped through in rising order"),
+    Param("vibration.cycles_per_frequency", int, 40, "-",
+          "chosen: the transient of a 2 % damped mode decays by exp(-2 pi 0.02 30) = 0.02 in 30 cycles",
+          "harmonic: drive cycles at each frequency", bounds=_POS_INT),
+    Param("vibration.measured_cycles", int, 10, "-", "chosen",
+          "harmonic: the last cycles at each frequency from which the amplitude and phase are read", bounds=_POS_INT),
+    Param("vibration.timestep_safety", float, 0.35, "-",
+          "issue 42: the frictionless control beam (5 beads, tendon, 1 mm release) drifted +2.8 % over 20 periods "
+          "at 0.7 and +0.6 % at 0.35 (the error of contacts that open and close within a step, as dt^2)",
+          "the vibration test's fraction of the critical time step (it replaces numerics.timestep_safety)",
+          bounds=(0.0, 1.0, False, True)),
+    Param("vibration.true_mass", bool, True, "-",
+          "issue 42: the frequency goes as 1 / sqrt(mass), so the quasi-static tests' mass scaling "
+          "(numerics.bead_density_scale 2, the cord's x400, 18 g on the 29 g of the 11 beads) would move it",
+          "run with the beads' true mass and rotary inertia and the cord's scaled only to "
+          "vibration.cord_mass_fraction (numerics.*_density_scale resolved so, recorded in config.toml)"),
+    Param("vibration.cord_mass_fraction", float, 0.01, "-",
+          "chosen: a cord mass of 1 % of the beads' lowers f1 by at most 0.5 %; its true mass (0.15 % of the "
+          "beads') sets a time step 2.5 times smaller (the 1 mm cord segment's axial mode)",
+          "with vibration.true_mass: the chain cord's node masses are scaled up to this fraction of the free "
+          "beads' mass (never below the cord's true mass)", bounds=(0.0, 0.1, True, True)),
     # -- numerics ------------------------------------------------------------
     Param("numerics.resolution", str, "default", "-", "issue 2", "probe / facet / string resolution preset", choices=RESOLUTIONS),
     Param("numerics.edge_probe_radius_mm", float, 0.3, "mm",
@@ -484,7 +535,30 @@ def resolve(cfg: dict) -> dict:
     """Fill values whose default depends on other keys (recorded resolved)."""
     if cfg["test"]["max_displacement_mm"] == 0.0 and cfg["test"]["type"] in DEFAULT_TRAVEL_MM:
         cfg["test"]["max_displacement_mm"] = DEFAULT_TRAVEL_MM[cfg["test"]["type"]]
+    t, s = cfg["test"], cfg["string"]
+    if s["model"] == "auto":
+        s["model"] = ("tendon" if t["type"] == "vibration" and t["start"] == "ideal" and s["axial_law"] != "hysteretic"
+                      else "chain")
+    if t["type"] == "vibration":
+        n = cfg["numerics"]
+        n["timestep_safety"] = cfg["vibration"]["timestep_safety"]
+        if cfg["vibration"]["true_mass"]:
+            n["bead_density_scale"], n["bead_rotary_inertia_scale"] = 1.0, 1.0
+            n["string_density_scale"] = vibration_cord_scale(cfg)
     return cfg
+
+
+def vibration_cord_scale(cfg: dict) -> float:
+    """vibration.true_mass: the chain cord's mass scale that makes its nodes vibration.cord_mass_fraction of the
+    free beads' mass (at least 1, the true mass); rounded to 3 digits so that the recorded value reads back."""
+    b, s = cfg["bead"], cfg["string"]
+    try:
+        geom = BeadGeometry.from_config(cfg)
+    except ConfigError:
+        return 1.0          # validate() names the impossible geometry
+    beads = (b["count"] - 1) * geom.inertia(b["density_kg_m3"])[0]
+    cord = s["density_kg_m3"] * math.pi * (0.5e-3 * s["diameter_mm"]) ** 2 * b["count"] * b["length_mm"] * 1e-3
+    return float(f"{max(1.0, cfg['vibration']['cord_mass_fraction'] * beads / cord):.3g}")
 
 
 # --------------------------------------------------------------------------
@@ -528,8 +602,8 @@ def validate(cfg: dict) -> dict:
     if "ogden" in (s["axial_law"], s["hysteretic_base_law"] if s["axial_law"] == "hysteretic" else None):
         ogden_parameters(s["ogden_fit_file"])          # refuses a missing or malformed fit file
     if s["model"] == "tendon":
-        if cfg["test"]["type"] != "bending" or cfg["test"]["start"] != "ideal":
-            raise ConfigError(f"string.model = tendon: only for a bending test from the seated start (test.type = "
+        if cfg["test"]["type"] not in ("bending", "vibration") or cfg["test"]["start"] != "ideal":
+            raise ConfigError(f"string.model = tendon: only for a bending or vibration test from the seated start (test.type = "
                               f"{cfg['test']['type']}, test.start = {cfg['test']['start']}); use string.model = chain")
         if s["axial_law"] == "hysteretic":
             raise ConfigError("string.model = tendon: the hysteretic law needs the chain's elements; allowed with the "
@@ -537,6 +611,9 @@ def validate(cfg: dict) -> dict:
     if cfg["test"]["type"] == "deploy" or cfg["test"]["start"] == "deployed":
         from ccpj import deployment
         deployment.check(cfg, BeadGeometry.from_config(cfg))
+    if cfg["test"]["type"] == "vibration":
+        from ccpj import vibration
+        vibration.check(cfg)
     stages = [x.strip() for x in cfg["lattice"]["stages"].split(",") if x.strip()]
     bad = [x for x in stages if x not in LATTICE_STAGES]
     if bad or not stages or stages[0] != "deploy":

@@ -23,6 +23,7 @@ from ccpj import metrics as M  # noqa: E402
 from ccpj.bead_geometry import BeadGeometry  # noqa: E402
 from ccpj.cli import run_main  # noqa: E402
 from ccpj.deployment import deployment_metrics  # noqa: E402
+from ccpj.vibration import vibration_metrics  # noqa: E402
 from ccpj.io import read_run_record, write_json  # noqa: E402
 
 SIM_COLUMNS = ("displacement_mm", "force_N", "phase")
@@ -89,6 +90,9 @@ def run_dir_metrics(run: Path, cfg_path: Path | None, window: float) -> dict:
         curve = pd.read_csv(run / "curve.csv") if record.get("status") == "ok" else None
         return {**deployment_metrics(record, curve), "source": str(run / "run.json"),
                 "config_hash": record.get("config_hash"), "metrics_version": M.METRICS_VERSION}
+    if cfg["test"]["type"] == "vibration" and record.get("status") == "ok":     # its trace's reading (ccpj/vibration.py)
+        return {**vibration_metrics(record), "source": str(run / "run.json"),
+                "config_hash": record.get("config_hash"), "metrics_version": M.METRICS_VERSION}
     if record.get("status") not in (None, "ok"):
         raise C.ConfigError(f"{run}: the run failed ({record.get('failure', 'unknown reason')}); no curve to evaluate")
     curve_path = run / "curve.csv"
@@ -150,6 +154,9 @@ def main(argv=None) -> int:
 
 def _summary(m: dict) -> str:
     parts = []
+    if m.get("test_type") == "vibration":
+        return (f"f1 {m.get('frequency_zero_crossings_Hz', float('nan')):.1f} Hz, damping ratio "
+                f"{m.get('damping_ratio_mean', float('nan')):.4f}, decay {m.get('decay_law')}")
     if "apparent_bending_modulus_MPa" in m:
         parts.append(f"E_app {m['apparent_bending_modulus_MPa']:.1f} MPa")
     if "stiffness_N_per_mm" in m:

@@ -23,6 +23,13 @@ class BendingTest(BeamTest):
     """Pretension, settle, and one indenter cycle of test.max_displacement_mm."""
 
     def cycle(self) -> list[Sample]:
+        self.place_indenter()
+        self.drive(self.beam.indenter_id, axis=2, direction=-1.0)      # down
+        base = self.start_cycle()
+        return self.strokes(self.si.max_displacement, self.si.indenter_speed, self.si.sample_every, base)
+
+    def place_indenter(self) -> None:
+        """The indenter onto the tip bead's top surface, touching it with no load."""
         ind = O.bodies[self.beam.indenter_id]
         # bring the indenter onto the tip bead's top surface (no load yet): the faceted surface's own
         # height under the indenter, not the true radius, which a coarse facet ring lies below (fast: 0.26 mm
@@ -36,6 +43,3 @@ class BendingTest(BeamTest):
         z_clear = tip.pos[2] + self.beam.geom.outer_radius + ind.shape.radius + 1e-3
         z_rest = indenter_rest_height(tris, self.beam.indenter_x, ind.shape.radius, z_clear)
         ind.state.pos = V3(self.beam.indenter_x, 0, z_rest)
-        self.drive(self.beam.indenter_id, axis=2, direction=-1.0)      # down
-        base = self.start_cycle()
-        return self.strokes(self.si.max_displacement, self.si.indenter_speed, self.si.sample_every, base)

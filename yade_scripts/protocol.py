@@ -417,6 +417,9 @@ class BeamTest:
         self._travel_end = 0.0          # the driven body's travel at the last sample's end (its work's start)
         self._since_recheck, self._recheck_at = 0, 0.0     # samples and travel since the step was last re-evaluated
         self.energy0: dict = {}         # YADE's energy tallies at the cycle's start (start_cycle)
+        # a force on a body besides the contacts, the cord and gravity (vibration.py's hammer and shaker): its
+        # apply() sets it before each step, after_step() books its work over the step
+        self.external_load = None
 
     def drive(self, body_id: int, axis: int, direction: float) -> None:
         self.driven, self.axis, self.direction = body_id, axis, direction
@@ -431,14 +434,18 @@ class BeamTest:
         position, averaged."""
         # O.step() in a loop: O.run(n, True) costs ~40 ms of thread hand-over per call
         n, f_sum, x_sum, body, ax = max(1, int(steps)), 0.0, 0.0, self.driven, self.axis
-        string, cord = self.string, self.beam.cord
+        string, cord, load = self.string, self.beam.cord, self.external_load
         driven = O.bodies[body].state
         with yade_log_off():        # YADE's debug log costs 30-40 % of a step (yade_env._BoostLogCore)
             for _ in range(n):
                 x_sum += driven.pos[ax]
                 if cord is not None:
                     cord.apply()        # the tendon's forces from the positions the step starts from
+                if load is not None:
+                    load.apply()        # on top of what the tendon has just set
                 O.step()
+                if load is not None:
+                    load.after_step()
                 if string is not None:
                     string.update()
                 f_sum += O.forces.f(body)[ax]
@@ -619,20 +626,22 @@ class BeamTest:
                                   f"{mismatch * 100:.1f} % (> {self.tension_mismatch_limit * 100:.0f} %)")
 
     # ------------------------------------------------------ the cycle
-    def _sample(self, phase: str, d: float, base: dict, force: float, d_force: float | None = None) -> Sample:
+    def _sample(self, phase: str, d: float, base: dict, force: float, d_force: float | None = None,
+                load_work: float | None = None, kind=Sample) -> Sample:
         """Record the state at travel d (the end of the sample's steps) with the load cell's force
         averaged over those steps and d_force, the travel averaged over the same steps (BeamTest._run):
         the curve pairs force with d_force.  (Until model version 7 it paired the averaged force with
         d, half a sample further on: the loading curve lay half a sample to the right, the unloading
         half a sample to the left, the loop lost each branch's force range times half a sample (0.11 mJ
         of the fast 90 deg 0.84 mJ), and the work integrated from those pairs left the books that much
-        short.)"""
+        short.)  ``load_work``: the loads' work since the last sample when it is not the driven body's force
+        times its travel (an external load's, vibration.py); ``kind``: a Sample with more columns."""
         d_force = d if d_force is None else d_force
         c = self.mon.contacts()
         acc = self.mon.check_overlap(c, f"{phase} at {d * 1e3:.2f} mm")
         self._check_bore(f"{phase} at {d * 1e3:.2f} mm")
         en, en0 = O.energy, self.energy0
-        s = Sample(
+        s = kind(
             time_s=O.time - base["t"], phase=phase, displacement_mm=d_force * 1e3,
             force_N=force,
             string_tension_N=self.mon.tension_base(), tip_tension_N=self.mon.tension_tip(),
@@ -655,7 +664,8 @@ class BeamTest:
         if self.samples:
             # the work of the sample's steps: each step's force times that step's move (the leap-frog's
             # own work), i.e. the averaged force times the travel over the sample
-            s.indenter_work_J = self.samples[-1].indenter_work_J + force * (d - self._travel_end)
+            s.indenter_work_J = self.samples[-1].indenter_work_J + (
+                force * (d - self._travel_end) if load_work is None else load_work)
         self._travel_end = d
         self.samples.append(s)
         self._check_drift(s)
@@ -681,7 +691,8 @@ class BeamTest:
         return {"t": O.time, "tip": self.tip_displacement(),
                 "string_dissipation": self.string.dissipated_energy() if self.string else 0.0}
 
-    def strokes(self, d_max: float, speed: float, sample_every: float, base: dict) -> list[Sample]:
+    def strokes(self, d_max: float, speed: float, sample_every: float, base: dict,
+                unload: bool | None = None) -> list[Sample]:
         """Move the driven body d_max out along its direction and back (test.unload), with
         the speed of ccpj.stroke (quarter-sine ramps over the first and last 0.5 mm of each stroke, the
         loading's first over numerics.loading_start_ramp_mm; the unloading stroke's last
@@ -700,7 +711,8 @@ class BeamTest:
                         self.si.cruise_slow_end, self.si.cruise_blend)
         wall0, last_report = time.time(), 0.0
         vtk_next = 0.0
-        strokes = (("loading", 1.0), ("unloading", -1.0)) if self.si.unload else (("loading", 1.0),)
+        unload = self.si.unload if unload is None else unload
+        strokes = (("loading", 1.0), ("unloading", -1.0)) if unload else (("loading", 1.0),)
         for phase, sign in strokes:
             while True:
                 d = self.direction * (body.state.pos[self.axis] - x0)

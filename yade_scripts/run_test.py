@@ -41,7 +41,7 @@ from ccpj.cli import DeploymentEnded, ShapeNotHeld, SimulationError, run_main  #
 from ccpj.half_space import CONTACT_COLUMNS  # noqa: E402
 from ccpj.io import write_csv, write_json, write_text  # noqa: E402
 
-IMPLEMENTED_TESTS = ("bending", "tensile", "compressive", "deploy", "lattice")
+IMPLEMENTED_TESTS = ("bending", "tensile", "compressive", "deploy", "lattice", "vibration")
 
 
 def git_commit() -> str:
@@ -78,6 +78,7 @@ def simulate(cfg: dict, out: Path, progress=print) -> tuple:
     from bending import BendingTest
     from axial import AxialTest
     from deployment import Deployer, DeploymentTest
+    from vibration import VibrationTest
     from ccpj.deployment import loose_poses
     O.reset()
     make_engines(cfg)
@@ -94,7 +95,7 @@ def simulate(cfg: dict, out: Path, progress=print) -> tuple:
         def vtk(phase, d):
             exporter.exportSpheres(what={"mask": "b.mask"})
             exporter.exportFacets()
-    kind = {"bending": BendingTest, "deploy": DeploymentTest}.get(beam.si.test_type, AxialTest)
+    kind = {"bending": BendingTest, "deploy": DeploymentTest, "vibration": VibrationTest}.get(beam.si.test_type, AxialTest)
     test = kind(cfg, beam, progress=progress, vtk=vtk)
     record = {"status": "running", "bodies": len(O.bodies), "beads": len(beam.bead_ids),
               "string_nodes": len(beam.node_ids), "checks": test.checks}
@@ -124,6 +125,8 @@ def simulate(cfg: dict, out: Path, progress=print) -> tuple:
         record["cycle_steps"] = O.iter - iter0
         record["cycle_wall_s"] = time.time() - wall0
         record["energy_books"] = test.energy_books()
+        if kind is VibrationTest:
+            record["vibration"] = test.vibration       # what the trace says (ccpj/vibration.py)
         if kind is DeploymentTest:
             _check_deployed(test.checks["deployment"])
         record["status"] = "ok"
