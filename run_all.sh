@@ -64,6 +64,13 @@ if [[ -n "$quick" || -n "$full" ]]; then
   add "cubic lattice: deploy, weight, collapse, redeploy ($runs/lattice)" "$([[ -n "$quick" ]] && echo 150 || echo 3600)" \
       "$PY benchmarks/lattice_scale.py --resolution fast --cells 1 ${full:+2} --stages deploy,load,collapse,redeploy $force --runs $runs/lattice --section reports/lattice_section.html"
 fi
+rm -f reports/vibration_section.html         # written again below when this job rings the beam
+if [[ -n "$quick" || -n "$full" ]]; then
+  # issue 42: --quick the table's quick rows (20, 50, 120 N, 1 mm) without the stepped sine; --full all of it
+  add "vibration: ring-downs, the cord's tuning, the frequency response ($runs/vibration)" \
+      "$([[ -n "$quick" ]] && echo 400 || echo 1800)" \
+      "$PY benchmarks/vibration.py ${quick:+--quick} --runs $runs/vibration --section reports/vibration_section.html"
+fi
 if [[ -n "$quick" && -n "$sweeps" ]]; then
   add "parametric sweeps, quick rows at fast resolution ($runs/sweeps, Dask local cluster)" 500 \
       "$PY -m sweep.studies --quick $force --out $runs/sweeps"
@@ -103,6 +110,7 @@ report() {
   fi
   [[ -f reports/deployment_section.html ]] && sections+=(--section reports/deployment_section.html)
   [[ -f reports/lattice_section.html ]] && sections+=(--section reports/lattice_section.html)
+  [[ -f reports/vibration_section.html ]] && sections+=(--section reports/vibration_section.html)
   $PY postprocess/report.py --runs "$runs" --out reports "${sections[@]}" || return 1
   # the headline table the README links to is the default run's; a quick run's stays in reports/
   results="docs/results.md"; [[ -n "$quick" ]] && results="reports/results.md"

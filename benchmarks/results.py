@@ -154,6 +154,26 @@ def rigid_rows(reports: Path) -> list[str]:
     return rows
 
 
+def vibration_rows(runs: Path) -> list[str]:
+    """The ring-down of the 11-bead beam at 50 N, released from 1 mm (benchmarks/vibration.py, issue 42)."""
+    where = runs / "vibration" / "tuning" / "results.csv"
+    df = _csv(where)
+    if df is None:
+        return [_row("vibration (issue 42)", "missing", "", "", where)]
+    rows = []
+    for angle in (40, 90):
+        r = df[(df["bead.cone_angle_deg"] == angle) & (df["test.pretension_N"] == 50)
+               & (df["vibration.amplitude_mm"] == 1) & (df["status"] == "ok")]
+        if r.empty:
+            rows.append(_row(f"vibration, {angle} deg, 50 N, 1 mm release", "missing", "", "", where))
+            continue
+        r = r.iloc[0]
+        rows.append(_row(f"vibration, {angle} deg, 50 N, 1 mm release: f1 (Hz) / damping ratio (%)",
+                         f"{r['frequency_zero_crossings_Hz']:.1f} / {r['damping_ratio_energy_mean'] * 100:.2f}",
+                         "- (not measured)", "Text S7 (\"relaxing to dissipate latent vibrations\")", where))
+    return rows
+
+
 def commit() -> str:
     try:
         return subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
@@ -164,7 +184,7 @@ def commit() -> str:
 
 def page(runs: Path, reports: Path) -> str:
     bend, meta = bending_rows(runs)
-    rows = bend + table_s2_rows(runs) + axial_rows(runs) + string_rows(runs) + rigid_rows(reports)
+    rows = bend + table_s2_rows(runs) + axial_rows(runs) + string_rows(runs) + rigid_rows(reports) + vibration_rows(runs)
     head = [
         "# Results of the main job",
         "",

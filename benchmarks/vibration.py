@@ -69,10 +69,10 @@ def one(out: Path, over: list[str], vtk: bool = False) -> dict:
 
 
 # ------------------------------------------------------------------ the studies
-def tuning(runs: Path, resolution: str, workers: int) -> pd.DataFrame:
+def tuning(runs: Path, resolution: str, workers: int, quick: bool = False) -> pd.DataFrame:
     out = runs / "tuning"
     cmd = [PY, "-m", "sweep", str(TABLE), "--out", str(out), "--set", "test.type=vibration",
-           "--set", f"numerics.resolution={resolution}", "--workers", str(workers)]
+           "--set", f"numerics.resolution={resolution}", "--workers", str(workers)] + (["--quick"] if quick else [])
     t0 = time.time()
     run(cmd, runs / "tuning.log")
     df = pd.read_csv(out / "results.csv")
@@ -339,14 +339,17 @@ def main(argv=None) -> int:
     ap.add_argument("--docs", type=Path, default=ROOT / "docs" / "vibration.md")
     ap.add_argument("--section", type=Path, help="also an HTML section for postprocess/report.py")
     ap.add_argument("--skip-response", action="store_true", help="without the stepped-sine response")
+    ap.add_argument("--quick", action="store_true", help="the table's quick rows (20, 50, 120 N, 1 mm), no response")
     args = ap.parse_args(argv)
     t0 = time.time()
-    df = tuning(args.runs, args.resolution, args.workers)
+    df = tuning(args.runs, args.resolution, args.workers, args.quick)
+    if args.quick:
+        df = df[df["quick"].astype(str).str.lower() == "true"] if "quick" in df.columns else df
     wall = df.attrs["wall_s"]
     vtk_over = [f"numerics.resolution={args.resolution}", "test.type=vibration", "bead.cone_angle_deg=40",
                 "test.pretension_N=50", "vibration.amplitude_mm=1"]
     one(args.runs / "vtk_ring", vtk_over, vtk=True)
-    resp = None if args.skip_response else response(args.runs, args.resolution)
+    resp = None if (args.skip_response or args.quick) else response(args.runs, args.resolution)
     vs = verdicts(df)
     figs = figures(df, args.runs, resp, args.docs.parent / "figures")
     text = page(df, vs, resp, figs, wall, str((args.runs / "vtk_ring" / "vtk").relative_to(ROOT))
