@@ -182,7 +182,7 @@ def figures(df: pd.DataFrame, runs: Path, resp: dict | None, figdir: Path) -> li
     for _, r in bad.iterrows():
         ax[0].plot(r["test.pretension_N"], 0, "x", color=colours.get(r["bead.cone_angle_deg"], "k"), ms=10)
     ax[0].set(xlabel="cord tension (N)", ylabel="first natural frequency f1 (Hz)",
-              title="f1 from the ring-down's zero crossings" + (" (x: did not hold)" if len(bad) else ""))
+              title="f1 from the ring-down's zero crossings" + (" (x: failed or not held)" if len(bad) else ""))
     ax[1].set(xlabel="cord tension (N)", ylabel="damping ratio (%)", title="damping ratio from the energy lost a period")
     ax[2].axhline(1, color="k", lw=0.8)
     ax[2].set(xlabel="cord tension (N)", ylabel="f1 (DEM) / estimate", title="against the rigid-bead cantilever estimate")
@@ -299,7 +299,12 @@ def page(df, verdict_rows, resp, figs, wall_s, vtk_dir, resolution) -> str:
               "contacts that hold, at swings far below the push. Where the joints slip (40 deg) the ring's stiffness "
               "lies between the two slopes; where they do not (90 deg) the release's secant predicts it, because the "
               "90 deg joints open and close elastically (the flat hinge's stiffness falls as it opens), the same "
-              "path down and up.", ""]
+              "path down and up.", "",
+              "A limit of these releases: the push runs at the bending test's 50 mm/s, so 0.2 mm takes about 4 ms, "
+              "a quarter of the 11-bead beam's period: the beam is thrown rather than deflected, the indenter ends "
+              "the push with no force on it, and those rows have no secant estimate (their initial tangent, over "
+              "the push's first 20 um, reads the indenter's own contact and is far too stiff). Their ring-down is "
+              "still a ring-down; the push speed is not yet scaled to the period.", ""]
     err = ok.assign(e_sec=ok["estimate_secant_error_bead_chain"], e_tan=ok["estimate_initial_tangent_error_bead_chain"],
                     e_eb=ok["estimate_secant_error_euler_bernoulli"])
     for a, g in err.groupby("bead.cone_angle_deg"):
@@ -343,8 +348,6 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     t0 = time.time()
     df = tuning(args.runs, args.resolution, args.workers, args.quick)
-    if args.quick:
-        df = df[df["quick"].astype(str).str.lower() == "true"] if "quick" in df.columns else df
     wall = df.attrs["wall_s"]
     vtk_over = [f"numerics.resolution={args.resolution}", "test.type=vibration", "bead.cone_angle_deg=40",
                 "test.pretension_N=50", "vibration.amplitude_mm=1"]
