@@ -345,14 +345,20 @@ def main(argv=None) -> int:
     ap.add_argument("--section", type=Path, help="also an HTML section for postprocess/report.py")
     ap.add_argument("--skip-response", action="store_true", help="without the stepped-sine response")
     ap.add_argument("--quick", action="store_true", help="the table's quick rows (20, 50, 120 N, 1 mm), no response")
+    ap.add_argument("--from-results", action="store_true",
+                    help="run nothing: write the page from the runs already in --runs (the table as it stands)")
     args = ap.parse_args(argv)
     t0 = time.time()
-    df = tuning(args.runs, args.resolution, args.workers, args.quick)
-    wall = df.attrs["wall_s"]
-    vtk_over = [f"numerics.resolution={args.resolution}", "test.type=vibration", "bead.cone_angle_deg=40",
-                "test.pretension_N=50", "vibration.amplitude_mm=1"]
-    one(args.runs / "vtk_ring", vtk_over, vtk=True)
-    resp = None if (args.skip_response or args.quick) else response(args.runs, args.resolution)
+    if args.from_results:
+        df = pd.read_csv(args.runs / "tuning" / "results.csv")
+        wall = df["wall_time_s"].sum() / args.workers          # the cases' own walls, shared by the workers
+    else:
+        df = tuning(args.runs, args.resolution, args.workers, args.quick)
+        wall = df.attrs["wall_s"]
+        vtk_over = [f"numerics.resolution={args.resolution}", "test.type=vibration", "bead.cone_angle_deg=40",
+                    "test.pretension_N=50", "vibration.amplitude_mm=1"]
+        one(args.runs / "vtk_ring", vtk_over, vtk=True)
+    resp = None if (args.skip_response or args.quick or args.from_results) else response(args.runs, args.resolution)
     vs = verdicts(df)
     figs = figures(df, args.runs, resp, args.docs.parent / "figures")
     text = page(df, vs, resp, figs, wall, str((args.runs / "vtk_ring" / "vtk").relative_to(ROOT))
