@@ -248,6 +248,11 @@ SCHEMA: tuple[Param, ...] = (
     Param("vibration.amplitude_mm", float, 1.0, "mm",
           "chosen: half of E_app's 2 mm window, where the quasi-static curve is still the initial branch",
           "release: how far the indenter pushes the tip before it is withdrawn", bounds=_POS),
+    Param("vibration.push_time_ms", float, 100.0, "ms",
+          "issue 42: at the bending test's 50 mm/s a 0.2 mm push took 4 ms, a quarter of the 11-bead beam's period, "
+          "and threw the beam (the indenter ended the push with no force on it); 100 ms is six periods at 60 Hz",
+          "release: how long the push to vibration.amplitude_mm takes (its speed is the amplitude over this, with "
+          "the bending stroke's ramps), so that the beam is deflected, not struck", bounds=_POS),
     Param("vibration.impulse_mNs", float, 1.0, "mN s",
           "chosen: J / (m w), about 0.4 mm of tip swing on the 11-bead beam at 50 N (modal mass about 7 g, f1 about 60 Hz), estimated, not measured",
           "hammer: the pulse's impulse", bounds=_POS),

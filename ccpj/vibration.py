@@ -56,6 +56,7 @@ class VibrationSettings:
     """The vibration.* keys in SI (s, m, N s, Hz)."""
     excitation: str
     amplitude: float            # m, release: the push
+    push_speed: float           # m/s, release: the amplitude over vibration.push_time_ms
     impulse: float              # N s, hammer
     pulse: float                # s, hammer: the half sine's duration
     periods: int
@@ -81,7 +82,8 @@ def parse_frequencies(text: str) -> tuple:
 def settings(cfg: dict) -> VibrationSettings:
     v = cfg["vibration"]
     return VibrationSettings(
-        excitation=v["excitation"], amplitude=v["amplitude_mm"] * 1e-3, impulse=v["impulse_mNs"] * 1e-3,
+        excitation=v["excitation"], amplitude=v["amplitude_mm"] * 1e-3,
+        push_speed=v["amplitude_mm"] / v["push_time_ms"], impulse=v["impulse_mNs"] * 1e-3,
         pulse=v["pulse_ms"] * 1e-3, periods=v["periods"], max_time=v["max_time_s"],
         sample_interval=1.0 / (v["sample_rate_kHz"] * 1e3), force_amplitude=v["force_amplitude_N"],
         frequencies=parse_frequencies(v["frequencies_Hz"]), cycles_per_frequency=v["cycles_per_frequency"],

@@ -204,16 +204,19 @@ def test_the_ring_down_read_independently(rings):
 
 
 def test_the_frequency_lies_where_the_static_slopes_put_it(rings):
-    """The cantilever of rigid beads with the push's secant (the slope of the whole release, joints slipped)
-    and with its initial tangent (before they slip) bracket the ring's frequency, which rings on stuck joints at
-    a part of that amplitude; at 90 deg, whose joints do not slip, the secant's estimate is within 10 %."""
+    """The push's own static slopes (its secant, and its initial tangent over the first tenth) give four estimates
+    of f1 (a Euler-Bernoulli cantilever and the chain of rigid beads on equal joints, ccpj/vibration.py). The
+    ring is within 10 % of one of them at both angles; at 90 deg, whose joints do not slip, the chain from the
+    secant is within 5 %. (Measured, 5 beads, fast, 0.2 mm: 40 deg 318.7 Hz against 263-325 Hz, 90 deg 299.5 Hz
+    against 293-319 Hz.) A mass scaled x2 would put every estimate 30 % off."""
     for angle in (40, 90):
         v = rings[angle]["run"]["vibration"]
         f = v["ringdown"]["frequency_zero_crossings_Hz"]
-        lo, hi = v["estimate"]["secant"]["bead_chain_Hz"], v["estimate"]["initial_tangent"]["bead_chain_Hz"]
-        assert 0.95 * lo < f < 1.05 * hi
+        estimates = [v["estimate"][slope][kind] for slope in ("secant", "initial_tangent")
+                     for kind in ("bead_chain_Hz", "euler_bernoulli_Hz")]
+        assert min(abs(f / e - 1) for e in estimates) < 0.10, (angle, f, estimates)
     v90 = rings[90]["run"]["vibration"]
-    assert abs(v90["estimate"]["secant"]["error_bead_chain"]) < 0.10
+    assert abs(v90["estimate"]["secant"]["error_bead_chain"]) < 0.05
 
 
 def test_40_degree_joints_damp_a_ring_that_90_degree_joints_keep(rings):

@@ -1,8 +1,8 @@
 """The vibration test (issue 42): the jammed cantilever set ringing, and how it rings.
 
     pretension, settle (protocol.BeamTest)
-      release   the indenter pushes the tip to vibration.amplitude_mm (the bending stroke's own speed profile),
-                and is withdrawn at once;
+      release   the indenter pushes the tip to vibration.amplitude_mm over vibration.push_time_ms (the bending
+                stroke's speed profile), and is withdrawn at once;
       hammer    a half-sine force pulse of vibration.impulse_mNs over vibration.pulse_ms at the indenter's place
                 on the tip bead (the indenter parked away);
       harmonic  a sine force of vibration.force_amplitude_N at the same place, stepped through
@@ -146,8 +146,8 @@ class VibrationTest(BendingTest):
         base = self.start_cycle()
         tendon = self.beam.cord is not None
         if vs.excitation == "release":
-            self.strokes(vs.amplitude, self.si.indenter_speed, min(self.si.sample_every, vs.amplitude / PUSH_SAMPLES),
-                         base, unload=False)
+            self.strokes(vs.amplitude, vs.push_speed, min(self.si.sample_every, vs.amplitude / PUSH_SAMPLES), base,
+                         unload=False)
             push = [s for s in self.samples if s.phase == "loading"]
             curve = M.Curve.from_arrays([s.displacement_mm * 1e-3 for s in push], [s.force_N for s in push])
             f_end = push[-1].force_N
