@@ -139,6 +139,11 @@ class VibrationTest(BendingTest):
     # ------------------------------------------------------------ the test
     def cycle(self) -> list[Sample]:
         vs = self.vs
+        if self.beam.cord is None:
+            # the chain's guides hand energy back and forth with the cord: its frictionless control beam moved
+            # -3.9 / +1.4 / -1.9 % at step safety 0.7 / 0.5 / 0.25 (docs/history.md, issue 42)
+            self.vibration["note"] = ("chain cord (string.model = chain): its books drift by a few percent over a "
+                                      "ring-down whatever the step; read energy_drift beside the damping")
         self.place_indenter()
         ind = O.bodies[self.beam.indenter_id]
         touch = np.array([self.beam.indenter_x, 0.0, ind.state.pos[2] - ind.shape.radius])
