@@ -41,7 +41,8 @@ from ccpj.cli import SimulationError
 from ccpj.deployment import joint_states
 from ccpj.stroke import end_ramp
 from lattice_assembly import GRAVITY, LatticeModel
-from protocol import ENERGY_DRIFT_FLOOR, MAX_BEAD_SPEED, newton, rigid_kinetic_energy
+from monitor import rigid_kinetic_energy
+from protocol import ENERGY_DRIFT_FLOOR, MAX_BEAD_SPEED, newton
 from timestep import interface_springs, rigid_body_omega, rigid_body_stiffness
 
 from yade.minieigenHP import Vector3 as V3  # noqa: E402
