@@ -223,3 +223,41 @@ def test_40_degree_joints_damp_a_ring_that_90_degree_joints_keep(rings):
     d40 = rings[40]["run"]["vibration"]["ringdown"]
     d90 = rings[90]["run"]["vibration"]["ringdown"]
     assert d40["damping_ratio_energy_mean"] > 5 * max(d90["damping_ratio_energy_mean"], 1e-4)
+
+
+@pytest.fixture(scope="module")
+def struck(tmp_path_factory):
+    """The 90 deg reduced beam (its joints stick at these amplitudes: a nearly linear oscillator) struck at the
+    tip, and driven by a sine below, at and above its release's frequency."""
+    tmp = tmp_path_factory.mktemp("vibration_struck")
+    return {
+        "hammer": _run(tmp, "hammer", ["bead.cone_angle_deg=90", "vibration.excitation=hammer",
+                                       "vibration.impulse_mNs=0.5", "vibration.periods=15"]),
+        "harmonic": _run(tmp, "harmonic", ["bead.cone_angle_deg=90", "vibration.excitation=harmonic",
+                                           "vibration.force_amplitude_N=0.1", "vibration.frequencies_Hz=240,300,360",
+                                           "vibration.cycles_per_frequency=30", "vibration.measured_cycles=8"]),
+    }
+
+
+def test_a_blow_rings_the_beam_at_its_release_frequency_and_books_its_work(rings, struck):
+    run, c = struck["hammer"]["run"], struck["hammer"]["curve"]
+    v = run["vibration"]
+    pulse = c[c.load_force_N > 0]
+    # the booked work of the blow is what the curve's force did over the tip's travel (trapezoid on the samples)
+    assert v["hammer"]["work_J"] > 0
+    assert abs(run["energy_books"]["residual_fraction_of_loading_work"]) < 0.02
+    assert len(pulse) >= 3           # the 0.5 ms pulse is sampled (10 kHz)
+    f_release = rings[90]["run"]["vibration"]["ringdown"]["frequency_zero_crossings_Hz"]
+    assert v["ringdown"]["frequency_zero_crossings_Hz"] == pytest.approx(f_release, rel=0.05)
+
+
+def test_a_sine_below_at_and_above_resonance(rings, struck):
+    """Below the resonance the tip follows the force (lag under 90 deg), above it opposes it (over 90 deg), and the
+    response is largest nearest the release's frequency."""
+    rows = struck["harmonic"]["run"]["vibration"]["response"]
+    f_release = rings[90]["run"]["vibration"]["ringdown"]["frequency_zero_crossings_Hz"]
+    lags = [math.degrees(r["phase_lag_rad"]) for r in rows]
+    assert lags[0] < 90 < lags[-1], lags
+    peak = max(rows, key=lambda r: r["amplitude_mm"])
+    assert abs(peak["frequency_Hz"] - f_release) == min(abs(r["frequency_Hz"] - f_release) for r in rows)
+    assert abs(struck["harmonic"]["run"]["energy_books"]["residual_fraction_of_loading_work"]) < 0.02

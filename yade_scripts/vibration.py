@@ -53,8 +53,10 @@ class VibrationSample(Sample):
 class PointLoad:
     """A vertical force (down positive) at a point fixed in a body, a function of the time since it started; set
     before each step as that body's permanent force and torque on top of its own: the weight (the chain's beads
-    keep it as their permanent force) or what the tendon has just set for the step.  Its work over each step is
-    its force times its point's move over the step (the leap-frog's own work, as the indenter's)."""
+    keep it as their permanent force) or what the tendon has just set for the step.  Its work over step n is its
+    force times its point's move from step n - 1 to n + 1, halved: the leap-frog's kinetic energy changes by
+    F_n dt (v_(n+1/2) + v_(n-1/2)) / 2 under it, and the one-sided F_n (z_(n+1) - z_n) books F_n^2 dt^2 / (2 m) a
+    step more (2.5 % of a 0.5 mN s blow on the 5-bead beam: tests/test_vibration.py)."""
 
     def __init__(self, body_id: int, point_world, force_of_time, tendon: bool):
         st = O.bodies[body_id].state
@@ -64,7 +66,7 @@ class PointLoad:
         self.t0 = O.time
         self.force = 0.0
         self.work = 0.0
-        self._z0 = 0.0
+        self._z_now = self._z_last = None
 
     def point(self) -> np.ndarray:
         st = O.bodies[self.id].state
@@ -73,7 +75,9 @@ class PointLoad:
     def apply(self) -> None:
         self.force = f = float(self.force_of_time(O.time - self.t0))
         p = self.point()
-        self._z0 = p[2]
+        self._z_now = p[2]
+        if self._z_last is None:
+            self._z_last = p[2]
         arm = p - np.array(vec3(O.bodies[self.id].state.pos))
         torque = np.cross(arm, [0.0, 0.0, -f])
         F0, T0 = (O.forces.permF(self.id), O.forces.permT(self.id)) if self.tendon else (self.base_F, self.base_T)
@@ -81,7 +85,8 @@ class PointLoad:
         O.forces.setPermT(self.id, T0 + V3(*[float(x) for x in torque]))
 
     def after_step(self) -> None:
-        self.work += -self.force * (self.point()[2] - self._z0)
+        self.work += -self.force * 0.5 * (self.point()[2] - self._z_last)
+        self._z_last = self._z_now
 
     def remove(self) -> None:
         """The body's own permanent force back (the chain's weight; the tendon resets its own each step)."""
