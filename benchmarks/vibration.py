@@ -318,8 +318,8 @@ def page(df, verdict_rows, resp, figs, wall_s, vtk_dir, resolution) -> str:
               "less the loads' work) from the first period to the last, each averaged over its period; the "
               "frictionless control beam (tests/test_vibration.py) holds it within 1 %.", ""]
     if vtk_dir:
-        lines += [f"VTK series of the 40 deg, 50 N, 1 mm ring-down for ParaView: `{vtk_dir}` (about 40 frames a "
-                  f"period of a 200 Hz beam; open `beam-spheres.*.vtu` and `beam-facets.*.vtu` as series).", ""]
+        lines += [f"VTK series of the 40 deg, 50 N, 1 mm ring-down for ParaView: `{vtk_dir}` (a frame a millisecond, "
+                  f"17 a period; open the spheres' and the facets' series).", ""]
     if resp:
         lines += ["## The frequency response", "",
                   "The 5-bead beam, 40 deg, 50 N, driven by a sine at the indenter's place, stepped through "

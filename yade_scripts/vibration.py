@@ -40,6 +40,7 @@ from yade.minieigenHP import Vector3 as V3  # noqa: E402
 PARK_HEIGHT = 20e-3          # m the indenter is lifted above the tip when withdrawn or not used
 PUSH_SAMPLES = 100           # samples of the release's push (its initial tangent is read over the first tenth)
 TURN_CHECK_EVERY = 200       # samples between counts of the ring-down's turns (its stopping rule)
+VTK_FRAME_S = 1e-3           # s between VTK frames of a ring (output.vtk): 17 a period of the 11-bead beam's 60 Hz
 
 
 @dataclass
@@ -194,7 +195,7 @@ class VibrationTest(BendingTest):
         first = len(self.samples)
         want = 2 * vs.periods + 1           # turns that bound vibration.periods full periods
         reason = f"vibration.max_time_s = {vs.max_time:g} s reached"
-        vtk_every = max(1, int(round(1.0 / (40 * 200.0 * vs.sample_interval))))     # ~40 frames a period at 200 Hz
+        vtk_every = max(1, int(round(VTK_FRAME_S / vs.sample_interval)))
         while O.time - t0 < vs.max_time:
             self._ring_sample(phase, base, self._steps_per_sample(), first_work)
             first_work = 0.0
