@@ -159,7 +159,8 @@ def vibration_rows(runs: Path) -> list[str]:
     where = runs / "vibration" / "tuning" / "results.csv"
     df = _csv(where)
     if df is None:
-        return [_row("vibration (issue 42)", "missing", "", "", where)]
+        return [_row("vibration (issue 42)", "missing: ./run_all.sh --quick or --full, or benchmarks/vibration.py", "",
+                     "", where)]
     rows = []
     for angle in (40, 90):
         r = df[(df["bead.cone_angle_deg"] == angle) & (df["test.pretension_N"] == 50)
