@@ -39,6 +39,8 @@ fi
 runs="runs"; res="default"
 [[ -n "$quick" ]] && { runs="runs/quick"; res="fast"; }
 logs="reports/logs"; mkdir -p "$logs"
+# a case finished by one step under one name is read by the next that needs it (ccpj/run_index.py)
+export CCPJ_RUN_INDEX="$runs/.by_config"
 
 # The steps, each "name|expected seconds|command".  The expected times are this machine's (2 cores),
 # measured on a fresh clone (README); they only scale the estimate of the time left.

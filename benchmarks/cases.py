@@ -36,7 +36,8 @@ def run_case(name: str, overrides: list[str], runs: Path, force: bool = False, t
     rec = read_run_record(runs / name)
     status = rec.get("status", "missing") if not row["failure"].startswith("exit") else "failed"
     return {"name": name, "status": status, "record": rec or {"failure": row["failure"]},
-            "metrics": row["metrics"] or None, "skipped": row["skipped"], "wall_s": time.time() - t}
+            "metrics": row["metrics"] or None, "skipped": row["skipped"], "wall_s": time.time() - t,
+            "reused_from": row.get("reused_from")}
 
 
 def run_cases(cases: dict, runs: Path, workers: int = 2, force: bool = False, runner=None) -> dict:
@@ -50,7 +51,8 @@ def run_cases(cases: dict, runs: Path, workers: int = 2, force: bool = False, ru
     def one(item):
         name, over = item
         r = run_case(name, over, runs, force) if runner is None else runner(name, over)
-        how = "cached" if r["skipped"] else f"{r['wall_s']:.0f} s"
+        how = (f"read from {r['reused_from']}" if r.get("reused_from") else "cached" if r["skipped"]
+               else f"{r['wall_s']:.0f} s")
         print(f"  [{time.time() - t0:6.0f} s] {name}: {r['status']} ({how})"
               + (f": {r['record'].get('failure')}" if r["status"] not in ("ok",) else ""), flush=True)
         return r

@@ -52,11 +52,10 @@ def run(cmd: list[str], log: Path) -> int:
 
 def one(out: Path, over: list[str], vtk: bool = False) -> dict:
     """One run (skipped when its run.json is ok for the same configuration: yade_scripts/study.py's rule)."""
-    sys.path.insert(0, str(ROOT / "yade_scripts"))
     from ccpj import config as C
-    from study import is_done
+    from ccpj import run_index
     cfg = C.load(None, over + (["output.vtk=true"] if vtk else []))
-    if not is_done(out, cfg):
+    if not run_index.is_done(out, cfg) and run_index.reuse(out, cfg) is None:
         cmd = [PY, str(ROOT / "yade_scripts" / "run_test.py"), "--out", str(out)]
         for o in over:
             cmd += ["--set", o]
@@ -65,6 +64,7 @@ def one(out: Path, over: list[str], vtk: bool = False) -> dict:
         rc = run(cmd, out.parent / f"{out.name}.log")
         if rc != 0:
             raise SystemExit(f"{out}: the run failed (exit {rc}); see {out.parent / (out.name + '.log')}")
+        run_index.enter(out, cfg)
     return json.loads((out / "run.json").read_text())
 
 

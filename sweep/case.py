@@ -9,7 +9,8 @@ on all interfaces, so it is never used here.
 
 Safety of resuming (``sweep`` killed and started again):
 * a case whose run.json says ok for the configuration hash it would run now is
-  not run again (yade_scripts/study.py's rule);
+  not run again (ccpj/run_index.py's rule), nor, with CCPJ_RUN_INDEX set, one finished under another name
+  (it is copied from there, and its row says reused_from);
 * a case holds an exclusive lock (``OUT/<case>/.sweep.lock``, flock) while it
   runs, shared with its YADE process: a second sweep that reaches the same case
   waits for the first and then finds it done instead of running it twice;
@@ -41,7 +42,8 @@ def run_case(root: str, python: str, name: str, overrides: list, base_config, ou
     from ccpj import config as C
     from ccpj.cli import FINDING_STATUSES
     from ccpj.io import read_run_record, write_json
-    from study import is_done
+    from ccpj import run_index
+    from ccpj.run_index import is_done
 
     out_dir = Path(out)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -58,10 +60,14 @@ def run_case(root: str, python: str, name: str, overrides: list, base_config, ou
             time.sleep(1.0)
     waited_s = time.time() - t_wait
     try:
+        reused = None if force or is_done(out_dir, cfg) else run_index.reuse(out_dir, cfg)
         if not force and is_done(out_dir, cfg):
             row["skipped"] = True
+            if reused is not None:
+                row["reused_from"] = str(reused)     # the same resolved configuration, finished elsewhere
             rec = read_run_record(out_dir)
             row["wall_time_s"] = float(rec.get("wall_time_s", 0.0))
+            run_index.enter(out_dir, cfg)
         else:
             cmd = [python, str(Path(root) / "yade_scripts" / "run_test.py"), "--out", str(out_dir)]
             if base_config:
@@ -82,6 +88,7 @@ def run_case(root: str, python: str, name: str, overrides: list, base_config, ou
                 row["failure"] = f"exit {rc}: {tail[0][:300]}"
                 return row
         rec = read_run_record(out_dir)
+        run_index.enter(out_dir, cfg)
         row["status"] = rec.get("status", "failed")
         row["failure"] = rec.get("failure", "") if row["status"] != "ok" else ""
         # a deployment that ended jammed or with its string caught is a finding with a state to read

@@ -157,7 +157,8 @@ def run_jobs(jobs: list[Job], client, force: bool = False, on_done=None, progres
             left = ""
             if pending and walls:
                 left = f", about {_fmt_s(math.ceil(len(pending) / n_slots) * sum(walls) / len(walls))} left"
-            how = ("skipped (complete)" if res.get("skipped") else
+            how = (f"read from {res['reused_from']}" if res.get("reused_from") else
+                   "skipped (complete)" if res.get("skipped") else
                    f"{res.get('status')} in {_fmt_s(float(res.get('wall_time_s', 0.0)))}")
             why = f": {res.get('failure')}" if res.get("status") != "ok" else ""
             progress(f"[{n_done}/{len(jobs)} done, {failed} failed, {findings} findings, {running} running] "

@@ -9,7 +9,8 @@ table_s2 (issue 10) is the 40 deg, 50 N beam at bead-bead friction 0.10, 0.15
 and 0.20 (Table S2).  A
 case is skipped when DIR/<case>/run.json says "ok", its config_hash matches
 the configuration it would run now, its model_version is ccpj.config's
-MODEL_VERSION, and curve.csv is there; --force reruns.
+MODEL_VERSION, and curve.csv is there; --force reruns.  With CCPJ_RUN_INDEX set (run_all.sh), a case
+finished elsewhere under another name is read from there (ccpj/run_index.py).
 Every case runs in its own process (one YADE scene each), --workers at a time (2); a case that
 fails does not stop the others, and the exit code is 1 if any failed.
 """
@@ -28,6 +29,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from ccpj import config as C  # noqa: E402
+from ccpj import run_index  # noqa: E402
+from ccpj.run_index import is_done  # noqa: E402
 
 PY = "/usr/bin/python3.11"
 
@@ -51,16 +54,6 @@ TABLE_S2_STUDY = {f"bending_a40_50N_mu{mu:.2f}": ["bead.cone_angle_deg=40", "tes
 STUDIES = {"default": DEFAULT_STUDY, "fig_s34": FIG_S34_STUDY, "table_s2": TABLE_S2_STUDY}
 
 
-def is_done(out: Path, cfg: dict) -> bool:
-    rj = out / "run.json"
-    if not rj.is_file() or not (out / "curve.csv").is_file():
-        return False
-    rec = json.loads(rj.read_text())
-    # a run of an older model is not this configuration's result any more
-    return (rec.get("status") == "ok" and rec.get("config_hash") == C.config_hash(cfg)
-            and rec.get("model_version", 1) == C.MODEL_VERSION)
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--study", choices=sorted(STUDIES), default="default", help="which list of cases")
@@ -78,12 +71,16 @@ def main(argv=None) -> int:
     for n, (name, over) in enumerate(cases.items(), 1):
         cfg = C.load(overrides=over + extra)
         if not args.force and is_done(args.runs / name, cfg):
+            run_index.enter(args.runs / name, cfg)
             print(f"[{n}/{len(cases)}] {name}: complete for this configuration, skipped (--force reruns)", flush=True)
+        elif not args.force and (src := run_index.reuse(args.runs / name, cfg)) is not None:
+            print(f"[{n}/{len(cases)}] {name}: read from {src} (the same resolved configuration and model version)",
+                  flush=True)
         else:
-            todo.append((n, name, over))
+            todo.append((n, name, over, cfg))
 
     def run(item):
-        n, name, over = item
+        n, name, over, cfg = item
         out = args.runs / name
         print(f"[{n}/{len(cases)}] {name}: running (elapsed {time.time() - t0:.0f} s)", flush=True)
         t = time.time()
@@ -98,6 +95,7 @@ def main(argv=None) -> int:
             failed.append(name)
             print(f"[{n}/{len(cases)}] {name}: FAILED (exit {rc}), see {out / 'run.json'}", flush=True)
         else:
+            run_index.enter(out, cfg)
             print(f"[{n}/{len(cases)}] {name}: ok in {time.time() - t:.0f} s", flush=True)
 
     # one case a core: each is its own YADE process on one thread
