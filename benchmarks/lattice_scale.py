@@ -246,7 +246,7 @@ def main(argv=None) -> int:
             "## Cost of a deployment", _md(rows),
             ("From one cell to eight: " + ", ".join(f"{k} x{v:.2f}" for k, v in growth.items()) + ".") if growth else "",
             verdict + "." if verdict else "", f"YADE's MPI parallelism (`yade.mpy`, two ranks, loose spheres as the "
-            f"control and a scene of clumps): {mpi}.", mpi_reading(mpi, rows),
+            f"control and a scene of clumps, benchmarks/mpy_clumps_probe.py): {mpi}.", mpi_reading(mpi, rows),
             "## What the runs found",
             *[f"**{r['lattice']['cells']} x {r['lattice']['cells']} x {r['lattice']['cells']}.** "
               + "; ".join(stage_lines(r)) + "." for r in recs],

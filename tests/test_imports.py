@@ -88,3 +88,13 @@ def test_the_circle_finder_finds_a_circle(tmp_path, monkeypatch):
         assert "ccpj.a -> ccpj.b -> ccpj.a" in str(exc)
     else:
         raise AssertionError("a circle went unseen")
+
+
+def test_every_script_of_benchmarks_is_named_where_a_user_finds_it():
+    """A script in benchmarks/ is run by run_all.sh, read by a test, or named by a page of docs/ or the README
+    (the page it writes, or the one that says what it measured): a probe nobody names is a file nobody finds."""
+    where = [ROOT / "README.md", ROOT / "run_all.sh"] + sorted((ROOT / "docs").glob("*.md")) + sorted(
+        (ROOT / "tests").glob("*.py"))
+    text = "\n".join(p.read_text() for p in where)
+    unnamed = [p.name for p in sorted((ROOT / "benchmarks").glob("*.py")) if p.name not in text]
+    assert not unnamed, "benchmarks no doc, test or run_all.sh names: " + ", ".join(unnamed)
