@@ -66,12 +66,14 @@ if [[ -n "$quick" || -n "$full" ]]; then
   add "cubic lattice: deploy, weight, collapse, redeploy ($runs/lattice)" "$([[ -n "$quick" ]] && echo 150 || echo 3600)" \
       "$PY benchmarks/lattice_scale.py --resolution fast --cells 1 ${full:+2} --stages deploy,load,collapse,redeploy $force --runs $runs/lattice --section reports/lattice_section.html"
 fi
-rm -f reports/vibration_section.html         # written again below when this job rings the beam
-if [[ -n "$quick" || -n "$full" ]]; then
-  # issue 42: --quick the table's quick rows (20, 50, 120 N, 1 mm) without the stepped sine; --full all of it
-  add "vibration: ring-downs, the cord's tuning, the frequency response ($runs/vibration)" \
-      "$([[ -n "$quick" ]] && echo 400 || echo 1800)" \
-      "$PY benchmarks/vibration.py ${quick:+--quick} --runs $runs/vibration --section reports/vibration_section.html"
+# issue 42: the main job and --quick ring the tuning table's quick rows (20, 50, 120 N, 1 mm, fast: its page in
+# reports/), --full the whole table and the stepped sine (docs/vibration.md)
+if [[ -n "$full" ]]; then
+  add "vibration: ring-downs, the cord's tuning, the frequency response ($runs/vibration)" 1800 \
+      "$PY benchmarks/vibration.py --runs $runs/vibration --section reports/vibration_section.html"
+else
+  add "vibration: the tuning table's quick rows ($runs/vibration_quick)" 400 \
+      "$PY benchmarks/vibration.py --quick --runs $runs/vibration_quick --docs reports/vibration_quick.md --section reports/vibration_section.html"
 fi
 if [[ -n "$quick" && -n "$sweeps" ]]; then
   add "parametric sweeps, quick rows at fast resolution ($runs/sweeps, Dask local cluster)" 500 \

@@ -156,7 +156,9 @@ def rigid_rows(reports: Path) -> list[str]:
 
 def vibration_rows(runs: Path) -> list[str]:
     """The ring-down of the 11-bead beam at 50 N, released from 1 mm (benchmarks/vibration.py, issue 42)."""
-    where = runs / "vibration" / "tuning" / "results.csv"
+    # the whole table (./run_all.sh --full, benchmarks/vibration.py) or its quick rows (the main job's)
+    where = next((w for w in (runs / "vibration" / "tuning" / "results.csv", runs / "vibration_quick" / "tuning" / "results.csv")
+                  if w.is_file()), runs / "vibration" / "tuning" / "results.csv")
     df = _csv(where)
     if df is None:
         return [_row("vibration (issue 42)", "missing: ./run_all.sh --quick or --full, or benchmarks/vibration.py", "",

@@ -367,9 +367,11 @@ def main(argv=None) -> int:
     if args.section:
         body = "".join(f"<p><b>{html.escape(v['claim'])}</b>: {'holds' if v['holds'] else 'does not hold'} "
                        f"({html.escape(v['evidence'])})</p>" for v in vs)
-        imgs = "".join(f'<img src="../docs/figures/{f}" style="max-width:100%">' for f in figs)
+        import os
+        rel = os.path.relpath(args.docs.parent / "figures", args.section.parent)
+        imgs = "".join(f'<img src="{rel}/{f}" style="max-width:100%">' for f in figs)
         write_text(args.section, f"<section><h2>Vibration (issue 42)</h2>{body}{imgs}"
-                                 f"<p>Details: docs/vibration.md</p></section>\n")
+                                 f"<p>Details: {html.escape(str(args.docs))}</p></section>\n")
     for v in vs:
         print(f"{'HOLDS' if v['holds'] else 'DOES NOT HOLD'}: {v['claim']} -- {v['evidence']}")
     print(f"tuning study: {len(df)} runs in {wall / 60:.1f} min; all of it {(time.time() - t0) / 60:.1f} min; "
