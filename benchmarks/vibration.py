@@ -93,9 +93,16 @@ def response(runs: Path, resolution: str) -> dict:
         rec = one(runs / "response" / f"harmonic_F{F0:g}N",
                   base + ["test.type=vibration", "vibration.excitation=harmonic", f"vibration.force_amplitude_N={F0:g}",
                           f"vibration.frequencies_Hz={text}"])
-        amp = max(r["amplitude_mm"] for r in rec["vibration"]["response"])
-        # the quasi-static loop at that amplitude (the bending test, to the resonance's tip amplitude and back)
-        qs = one(runs / "response" / f"loop_F{F0:g}N", base + ["test.type=bending", f"test.max_displacement_mm={amp:.4f}"])
+        rows_all = rec["vibration"]["response"]
+        steady, beats = V.steady_rows(rows_all)
+        hp = V.half_power([r["frequency_Hz"] for r in steady], [r["receptance_mm_per_N"] for r in steady])
+        hp["steps_not_steady_Hz"] = beats
+        rec["vibration"]["half_power"] = hp          # read again here: a run made before the steadiness rule
+        amp = max(r["amplitude_mm"] for r in steady)
+        # the quasi-static loop at that amplitude (the bending test, to the resonance's tip amplitude and back,
+        # sampled 100 times a stroke)
+        qs = one(runs / "response" / f"loop_F{F0:g}N", base + ["test.type=bending", f"test.max_displacement_mm={amp:.4f}",
+                                                              f"output.sample_every_mm={amp / 100:.6f}"])
         sys.path.insert(0, str(ROOT))
         from postprocess.metrics import run_dir_metrics
         m = run_dir_metrics(runs / "response" / f"loop_F{F0:g}N", None, 0.1)
@@ -236,9 +243,15 @@ def figures(df: pd.DataFrame, runs: Path, resp: dict | None, figdir: Path) -> li
         fig, ax = plt.subplots(1, 2, figsize=(12, 4.2))
         for F0, r in resp.items():
             rows = r["record"]["vibration"]["response"]
+            steady, _ = V.steady_rows(rows)
             f = [x["frequency_Hz"] for x in rows]
-            ax[0].plot(f, [x["receptance_mm_per_N"] for x in rows], "o-", label=f"F0 = {F0:g} N")
-            ax[1].plot(f, [math.degrees(x["phase_lag_rad"]) for x in rows], "o-", label=f"F0 = {F0:g} N")
+            line, = ax[0].plot(f, [x["receptance_mm_per_N"] for x in rows], "-", lw=0.8, alpha=0.5)
+            ax[0].plot([x["frequency_Hz"] for x in steady], [x["receptance_mm_per_N"] for x in steady], "o",
+                       color=line.get_color(), label=f"F0 = {F0:g} N (steady steps filled)")
+            ax[0].plot([x["frequency_Hz"] for x in rows if x not in steady],
+                       [x["receptance_mm_per_N"] for x in rows if x not in steady], "o", mfc="none", color=line.get_color())
+            ax[1].plot(f, [math.degrees(x["phase_lag_rad"]) for x in rows], "o-", color=line.get_color(),
+                       label=f"F0 = {F0:g} N")
         ax[0].set(xlabel="drive frequency (Hz)", ylabel="receptance |z| / F0 (mm/N)",
                   title="5-bead beam, 40 deg, 50 N: response to a sine at the tip")
         ax[1].axhline(90, color="k", lw=0.6)
@@ -330,8 +343,10 @@ def page(df, verdict_rows, resp, figs, wall_s, vtk_dir, resolution) -> str:
                   "loss factor, quasi-static loop at that amplitude | note |", "| --- | --- | --- | --- | --- | --- |"]
         for F0, r in resp.items():
             hp = r["record"]["vibration"]["half_power"]
+            beats = ", ".join(f"{f:.0f}" for f in hp.get("steps_not_steady_Hz", []))
+            note = hp.get("note", "") + (f" steps not steady (left out): {beats} Hz" if beats else "")
             lines.append(f"| {F0:g} | {hp['resonance_Hz']:.1f} | {r['loop_amplitude_mm']:.4f} | "
-                         f"{hp['loss_factor_half_power']:.3f} | {r['loop_loss_factor']:.3f} | {hp.get('note', '')} |")
+                         f"{hp['loss_factor_half_power']:.3f} | {r['loop_loss_factor']:.3f} | {note} |")
         lines += ["", f"![response curves](figures/{figs[2]})", ""]
     return "\n".join(lines) + "\n"
 

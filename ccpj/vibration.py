@@ -49,6 +49,10 @@ EXCITATIONS = ("release", "hammer", "harmonic")
 STICK_LOSS_FACTOR = 1e-4
 MIN_TURNS = 4           # turns needed for a frequency and a decrement (two periods)
 SPECTRUM_PADDING = 16   # zero-padding factor of the ring-down's FFT (the peak is then refined by a parabola)
+# a step of a stepped sine is read as steady when its sine fit's RMS residual is under this fraction of its amplitude
+# (measured, 5 beads, 40 deg, 0.05 N: 0.02 at resonance, 0.2-0.5 a step or two off it, 1-11 beyond, where the free
+# ring at f1 that the step started outlives the drive's response)
+STEADY_FIT_LIMIT = 0.3
 
 
 @dataclass(frozen=True)
@@ -354,6 +358,15 @@ def harmonic_response(t, z, frequency: float, force_amplitude: float, cycles: in
     return {"frequency_Hz": frequency, "amplitude_mm": amp * 1e3, "receptance_mm_per_N": amp * 1e3 / force_amplitude,
             "phase_lag_rad": float(lag % (2 * math.pi)), "mean_mm": float(c * 1e3),
             "fit_rms_fraction": rms / amp if amp > 0 else math.nan}
+
+
+def steady_rows(rows: list, limit: float = None) -> tuple:
+    """The steps of a stepped response whose sine fit leaves an RMS residual under ``limit`` of its amplitude
+    (STEADY_FIT_LIMIT): the others still carry the free ring that each frequency step starts, which a beam whose
+    joints stick keeps (nothing damps it), so their amplitude is a beat, not the forced response."""
+    limit = STEADY_FIT_LIMIT if limit is None else limit
+    keep = [r for r in rows if r.get("fit_rms_fraction", 0.0) <= limit]
+    return keep, [r["frequency_Hz"] for r in rows if r not in keep]
 
 
 def half_power(freqs, receptance) -> dict:

@@ -65,9 +65,12 @@ class Tendons:
         pos = np.array([(p[0], p[1], p[2]) for p in (st.pos for st in self.body_states)])
         q = np.array([(o[0], o[1], o[2], o[3]) for o in (st.ori for st in self.body_states)])
         x, y, z, w = q.T
-        R = np.stack([np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
-                      np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
-                      np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1)], 1)
+        # the rotation matrices filled in place: the same products as nested np.stack calls, without their cost
+        # (four stacks and their moveaxis a step were 40 % of the beam tendon's 0.58 ms a step, issue 42)
+        R = np.empty((len(q), 3, 3))
+        R[:, 0, 0], R[:, 0, 1], R[:, 0, 2] = 1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)
+        R[:, 1, 0], R[:, 1, 1], R[:, 1, 2] = 2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)
+        R[:, 2, 0], R[:, 2, 1], R[:, 2, 2] = 2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)
         full = np.empty((self.n_slots, 3))
         full[self.body_slots] = pos[self.point_row] + np.einsum("nij,nj->ni", R[self.point_row], self.local)
         full[self.anchor_slots] = np.array([t.anchor for t in self.tendons])
@@ -100,7 +103,12 @@ class Tendons:
         F = np.zeros((len(self.ids), 3))
         T = np.zeros((len(self.ids), 3))
         np.add.at(F, self.point_row, fb)
-        np.add.at(T, self.point_row, np.cross(arm, fb))
+        # arm x fb written out (np.cross's checks and moveaxis cost more than the product on a few dozen rows)
+        cross = np.empty_like(fb)
+        cross[:, 0] = arm[:, 1] * fb[:, 2] - arm[:, 2] * fb[:, 1]
+        cross[:, 1] = arm[:, 2] * fb[:, 0] - arm[:, 0] * fb[:, 2]
+        cross[:, 2] = arm[:, 0] * fb[:, 1] - arm[:, 1] * fb[:, 0]
+        np.add.at(T, self.point_row, cross)
         dt = O.dt
         for k, t in enumerate(self.tendons):
             t.tension = float(ev["tension"][k])

@@ -267,8 +267,11 @@ class VibrationTest(BendingTest):
             self.progress(f"harmonic {f:.1f} Hz: {row['amplitude_mm']:.4f} mm, lag {math.degrees(row['phase_lag_rad']):.0f} deg "
                           f"(wall {time.time() - wall0:.0f} s)")
         self.vibration["response"] = rows
-        self.vibration["half_power"] = V.half_power([r["frequency_Hz"] for r in rows],
-                                                    [r["receptance_mm_per_N"] for r in rows])
+        steady, beats = V.steady_rows(rows)
+        hp = V.half_power([r["frequency_Hz"] for r in steady], [r["receptance_mm_per_N"] for r in steady]) \
+            if len(steady) >= 3 else {"note": f"{len(steady)} steady steps: too few for a resonance"}
+        hp["steps_not_steady_Hz"] = beats
+        self.vibration["half_power"] = hp
 
     # ------------------------------------------------------------ theory beside it
     def estimate(self) -> dict:
