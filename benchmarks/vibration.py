@@ -152,12 +152,17 @@ def verdicts(df: pd.DataFrame) -> list[dict]:
         parts.append(f"{A:g} mm: damping ratio {g['damping_ratio_energy_mean'].iloc[0]:.4f} at "
                      f"{g['test.pretension_N'].iloc[0]:g} N, {g['damping_ratio_energy_mean'].iloc[-1]:.4f} at "
                      f"{g['test.pretension_N'].iloc[-1]:g} N (Spearman with the tension {rho:+.2f})")
+    amps = sorted(ok[ok["bead.cone_angle_deg"] == 40]["vibration.amplitude_mm"].unique())
+
+    def trend(rho):
+        return "raises" if rho < -0.5 else "lowers" if rho > 0.5 else "moves no clear way"
     if all(r < -0.5 for r in rhos):
         claim = "relaxing the cord raises the damping"
     elif all(r > 0.5 for r in rhos):
         claim = "relaxing the cord lowers the damping"
     else:
-        claim = "relaxing the cord moves the damping one way at one amplitude and the other way at the other"
+        claim = "relaxing the cord: " + "; ".join(f"{trend(r)} the damping at {A:g} mm (rho {r:+.2f})"
+                                                  for A, r in zip(amps, rhos))
     out.append({"claim": claim, "holds": True, "evidence": "; ".join(parts),
                 "rule": "the sign of the Spearman correlation of the 40 deg damping ratio with the tension (|rho| > 0.5 "
                         "at both amplitudes, else the mixed statement)"})
@@ -250,7 +255,7 @@ def figures(df: pd.DataFrame, runs: Path, resp: dict | None, figdir: Path) -> li
                        color=line.get_color(), label=f"F0 = {F0:g} N (steady steps filled)")
             ax[0].plot([x["frequency_Hz"] for x in rows if x not in steady],
                        [x["receptance_mm_per_N"] for x in rows if x not in steady], "o", mfc="none", color=line.get_color())
-            ax[1].plot(f, [math.degrees(x["phase_lag_rad"]) for x in rows], "o-", color=line.get_color(),
+            ax[1].plot(f, [math.degrees(V.wrap_lag(x["phase_lag_rad"])) for x in rows], "o-", color=line.get_color(),
                        label=f"F0 = {F0:g} N")
         ax[0].set(xlabel="drive frequency (Hz)", ylabel="receptance |z| / F0 (mm/N)",
                   title="5-bead beam, 40 deg, 50 N: response to a sine at the tip")
@@ -280,8 +285,8 @@ def page(df, verdict_rows, resp, figs, wall_s, vtk_dir, resolution) -> str:
         lines.append(f"| {v['claim']} | {'yes' if v['holds'] else 'no'} | {v['evidence']} | {v['rule']} |")
     lines += ["", "## The tuning table", "",
               f"11 beads, {resolution} resolution, released from 0.2 and 1 mm, 20 periods each; {len(ok)} of {len(df)} "
-              f"runs ok; the table in `runs/vibration/tuning/results.csv`; wall {wall_s / 60:.1f} min on this machine "
-              f"(2 workers).", "",
+              f"runs ok; the table in `runs/vibration/tuning/results.csv`; the cases' walls add up to {wall_s / 60:.1f} "
+              f"min on each of 2 workers (the 30 min target: benchmarks/vibration_cost.py --tuning).", "",
               "| angle (deg) | tension (N) | release (mm) | f1 (Hz) | spectrum (Hz) | damping ratio, energy (%) | "
               "damping ratio, decrement (%) | decay law (Coulomb/viscous rms) | stick amplitude (mm) | first / last half "
               "swing (mm) | f1 / chain estimate (secant, tangent) | energy drift | wall (s) |",
@@ -338,7 +343,10 @@ def page(df, verdict_rows, resp, figs, wall_s, vtk_dir, resolution) -> str:
                   "The 5-bead beam, 40 deg, 50 N, driven by a sine at the indenter's place, stepped through "
                   f"{RESPONSE_SPAN[2]} frequencies from {RESPONSE_SPAN[0]} to {RESPONSE_SPAN[1]} x the f1 of a 0.2 mm "
                   "release, 40 cycles each, the last 10 read; beside it the quasi-static bending loop to the tip "
-                  "amplitude the resonance reached.", "",
+                  "amplitude the resonance reached. The two loss factors are not the same cycle: the loop loads the "
+                  "beam from rest to that amplitude and back (one-sided, its first loading slips the joints), the "
+                  "steady vibration swings it to either side of its rest. The half-power points are interpolated "
+                  "between steps about 13 Hz apart round a peak some 20-40 Hz wide: a coarse reading.", "",
                   "| force amplitude (N) | resonance (Hz) | peak amplitude (mm) | loss factor, half power | "
                   "loss factor, quasi-static loop at that amplitude | note |", "| --- | --- | --- | --- | --- | --- |"]
         for F0, r in resp.items():
@@ -366,13 +374,13 @@ def main(argv=None) -> int:
     t0 = time.time()
     if args.from_results:
         df = pd.read_csv(args.runs / "tuning" / "results.csv")
-        wall = df["wall_time_s"].sum() / args.workers          # the cases' own walls, shared by the workers
     else:
         df = tuning(args.runs, args.resolution, args.workers, args.quick)
-        wall = df.attrs["wall_s"]
         vtk_over = [f"numerics.resolution={args.resolution}", "test.type=vibration", "bead.cone_angle_deg=40",
                     "test.pretension_N=50", "vibration.amplitude_mm=1"]
         one(args.runs / "vtk_ring", vtk_over, vtk=True)
+    # the cases' own walls over the workers (a rerun that finds them done takes seconds; their cost is theirs)
+    wall = df["wall_time_s"].sum() / args.workers
     resp = None if (args.skip_response or args.quick or args.from_results) else response(args.runs, args.resolution)
     vs = verdicts(df)
     figs = figures(df, args.runs, resp, args.docs.parent / "figures")
@@ -389,7 +397,7 @@ def main(argv=None) -> int:
                                  f"<p>Details: {html.escape(str(args.docs))}</p></section>\n")
     for v in vs:
         print(f"{'HOLDS' if v['holds'] else 'DOES NOT HOLD'}: {v['claim']} -- {v['evidence']}")
-    print(f"tuning study: {len(df)} runs in {wall / 60:.1f} min; all of it {(time.time() - t0) / 60:.1f} min; "
+    print(f"tuning study: {len(df)} runs, {wall / 60:.1f} min of case walls a worker; this call {(time.time() - t0) / 60:.1f} min; "
           f"wrote {args.docs}")
     return 0
 

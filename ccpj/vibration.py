@@ -341,10 +341,16 @@ def energy_drift(t, total, frequency) -> dict:
 
 
 # ------------------------------------------------------------------ frequency response
+def wrap_lag(rad: float) -> float:
+    """A phase lag into [-pi/2, 3 pi/2): a little lead below resonance stays a small negative number, and the
+    lag above it (towards pi) does not jump to -pi."""
+    return float((rad + 0.5 * math.pi) % (2 * math.pi) - 0.5 * math.pi)
+
+
 def harmonic_response(t, z, frequency: float, force_amplitude: float, cycles: int) -> dict:
     """Amplitude and phase of z (m) at ``frequency`` (Hz) over the last ``cycles`` cycles of t (s), by least
     squares on c + a cos(w t) + b sin(w t); the drive is F0 sin(w t).  Receptance |z| / F0 (m/N), phase lag of
-    the deflection behind the force (rad, 0..pi)."""
+    the deflection behind the force (rad, wrap_lag's range)."""
     t, z = np.asarray(t, float), np.asarray(z, float)
     w = 2 * math.pi * frequency
     sel = t >= t[-1] - cycles / frequency
@@ -352,11 +358,11 @@ def harmonic_response(t, z, frequency: float, force_amplitude: float, cycles: in
     (c, a, b), *_ = np.linalg.lstsq(A, z[sel], rcond=None)
     amp = math.hypot(a, b)
     # z = amp sin(w t + phi): phi = atan2(a, b); the lag behind F0 sin(w t) is -phi
-    lag = -math.atan2(a, b)
+    lag = wrap_lag(-math.atan2(a, b))
     fit = A @ np.array([c, a, b])
     rms = float(np.sqrt(np.mean((z[sel] - fit) ** 2)))
     return {"frequency_Hz": frequency, "amplitude_mm": amp * 1e3, "receptance_mm_per_N": amp * 1e3 / force_amplitude,
-            "phase_lag_rad": float(lag % (2 * math.pi)), "mean_mm": float(c * 1e3),
+            "phase_lag_rad": float(lag), "mean_mm": float(c * 1e3),
             "fit_rms_fraction": rms / amp if amp > 0 else math.nan}
 
 
