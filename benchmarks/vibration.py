@@ -318,11 +318,14 @@ def page(df, verdict_rows, resp, figs, wall_s, vtk_dir, resolution) -> str:
               "lies between the two slopes; where they do not (90 deg) the release's secant predicts it, because the "
               "90 deg joints open and close elastically (the flat hinge's stiffness falls as it opens), the same "
               "path down and up.", "",
-              "A limit of these releases: the push runs at the bending test's 50 mm/s, so 0.2 mm takes about 4 ms, "
-              "a quarter of the 11-bead beam's period: the beam is thrown rather than deflected, the indenter ends "
-              "the push with no force on it, and those rows have no secant estimate (their initial tangent, over "
-              "the push's first 20 um, reads the indenter's own contact and is far too stiff). Their ring-down is "
-              "still a ring-down; the push speed is not yet scaled to the period.", ""]
+              "The push lasts `vibration.push_time_ms` (100 ms, six periods of the 11-bead beam), so the release "
+              "starts from a deflected beam, not a struck one. The initial tangent is read over the push's first "
+              "tenth, 20 um of a 0.2 mm push, where the indenter's own contact is still seating: those rows' "
+              "tangent estimates scatter (40 deg, 120 N: f1 at 2.09 x it), and the secant's is the one to read. "
+              "The damping ratio from the energy is an upper bound where the beam settles (the settling's slip is "
+              "in the friction loss): at 0.2 mm and 30-120 N the 40 deg joints stick, the decrement gives "
+              "0.005-0.026 %, the energy 0.04-0.08 %, and the books drift by up to -1.7 % of the small vibration "
+              "energy.", ""]
     err = ok.assign(e_sec=ok["estimate_secant_error_bead_chain"], e_tan=ok["estimate_initial_tangent_error_bead_chain"],
                     e_eb=ok["estimate_secant_error_euler_bernoulli"])
     for a, g in err.groupby("bead.cone_angle_deg"):
