@@ -49,31 +49,31 @@ add() { steps+=("$1|$2|$3"); }
 if [[ -n "$quick" ]]; then e=(5 90 200 120 200 60); else e=(5 80 140 160 530 55); fi
 add "bead meshes" "${e[0]}" "for a in 40 90; do $PY bead_meshes/generate.py --cone-angle \$a --out bead_meshes/bead_a\$a.stl || exit 1; done"
 add "bending at 40 and 90 deg, 50 N ($runs)" "${e[1]}" "$PY yade_scripts/study.py $quick $force --runs $runs"
-add "tensile and compressive tests ($runs/axial)" "${e[2]}" "$PY benchmarks/axial_physics.py --resolution $res --runs $runs/axial $force"
-add "Table S2: 40 deg, 50 N, bead friction 0.10/0.15/0.20 ($runs/table_s2)" "${e[3]}" "$PY benchmarks/table_s2.py --resolution $res --runs $runs/table_s2"
-add "string laws: Fig. S22 and the laws in the beam ($runs/string_laws)" "${e[4]}" "$PY benchmarks/string_laws.py --resolution $res --runs $runs/string_laws"
+add "tensile and compressive tests ($runs/axial)" "${e[2]}" "$PY studies/axial_physics.py --resolution $res --runs $runs/axial $force"
+add "Table S2: 40 deg, 50 N, bead friction 0.10/0.15/0.20 ($runs/table_s2)" "${e[3]}" "$PY studies/table_s2.py --resolution $res --runs $runs/table_s2"
+add "string laws: Fig. S22 and the laws in the beam ($runs/string_laws)" "${e[4]}" "$PY studies/string_laws.py --resolution $res --runs $runs/string_laws"
 add "rigid-bead model (Text S8) against the 40 deg DEM beam (reports/rigid_cross_check)" "${e[5]}" \
     "$PY theory/cross_check.py --run $runs/bending_a40_50N --out reports/rigid_cross_check"
 rm -f reports/deployment_section.html        # written again below when this job deploys
 if [[ -n "$quick" || -n "$full" ]]; then
   add "self-deployment at 40 and 90 deg, hanging and lying; bending from the deployed beam ($runs/deployment)" \
       "$([[ -n "$quick" ]] && echo 600 || echo 5400)" \
-      "$PY benchmarks/deployment.py --resolution $res ${quick:+--quick} $force --runs $runs/deployment --section reports/deployment_section.html"
+      "$PY studies/deployment.py --resolution $res ${quick:+--quick} $force --runs $runs/deployment --section reports/deployment_section.html"
 fi
 rm -f reports/lattice_section.html           # written again below when this job runs the lattice
 if [[ -n "$quick" || -n "$full" ]]; then
   # --quick: one cubic cell through every stage; --full: one cell and the 2x2x2 lattice (issue 33)
   add "cubic lattice: deploy, weight, collapse, redeploy ($runs/lattice)" "$([[ -n "$quick" ]] && echo 150 || echo 3600)" \
-      "$PY benchmarks/lattice_scale.py --resolution fast --cells 1 ${full:+2} --stages deploy,load,collapse,redeploy $force --runs $runs/lattice --section reports/lattice_section.html"
+      "$PY studies/lattice_scale.py --resolution fast --cells 1 ${full:+2} --stages deploy,load,collapse,redeploy $force --runs $runs/lattice --section reports/lattice_section.html"
 fi
 # issue 42: the main job and --quick ring the tuning table's quick rows (20, 50, 120 N, 1 mm, fast: its page in
 # reports/), --full the whole table and the stepped sine (docs/vibration.md)
 if [[ -n "$full" ]]; then
   add "vibration: ring-downs, the cord's tuning, the frequency response ($runs/vibration)" 1800 \
-      "$PY benchmarks/vibration.py --runs $runs/vibration --section reports/vibration_section.html"
+      "$PY studies/vibration.py --runs $runs/vibration --section reports/vibration_section.html"
 else
   add "vibration: the tuning table's quick rows ($runs/vibration_quick)" 400 \
-      "$PY benchmarks/vibration.py --quick --runs $runs/vibration_quick --docs reports/vibration_quick.md --section reports/vibration_section.html"
+      "$PY studies/vibration.py --quick --runs $runs/vibration_quick --docs reports/vibration_quick.md --section reports/vibration_section.html"
 fi
 if [[ -n "$quick" && -n "$sweeps" ]]; then
   add "parametric sweeps, quick rows at fast resolution ($runs/sweeps, Dask local cluster)" 500 \
@@ -89,7 +89,7 @@ if [[ -n "$full" ]]; then
   [[ -n "$disc" ]] && add "discrepancy workflow study ($runs/discrepancy)" 8400 "$PY -m discrepancy.study --out $runs/discrepancy"
   # the stored open FE beams (fe_reference/beam/results) against the DEM of each, chain and tendon cords
   add "the open FE beam against the DEM of the same beam (runs/beam_fe_reference, docs/beam_fe_reference.md)" 400 \
-      "$PY benchmarks/beam_fe_reference.py --runs runs/beam_fe_reference"
+      "$PY studies/beam_fe_reference.py --runs runs/beam_fe_reference"
 fi
 add "metrics and report (reports/index.html)" 55 "report"
 
@@ -118,7 +118,7 @@ report() {
   $PY postprocess/report.py --runs "$runs" --out reports "${sections[@]}" || return 1
   # the headline table the README links to is the default run's; a quick run's stays in reports/
   results="docs/results.md"; [[ -n "$quick" ]] && results="reports/results.md"
-  $PY benchmarks/results.py --runs "$runs" --reports reports --out "$results" || return 1
+  $PY studies/results.py --runs "$runs" --reports reports --out "$results" || return 1
   if [[ -n "$screenshot" ]]; then
     # the page as a user sees it; no profile, no network, no GPU
     chromium --headless --no-sandbox --disable-gpu --no-first-run --disable-background-networking \

@@ -6,15 +6,15 @@ larger: issue 31's rule for a figure that is about zero, with this benchmark's 5
 
     /usr/bin/python3.11 benchmarks/convergence.py [--runs runs/convergence] [--resolutions fast default fine]
 
-Runs are cached by configuration hash (benchmarks/cases.py); exit 1 when a run failed or
+Runs are cached by configuration hash (sweep/cases.py); exit 1 when a run failed or
 default is out of its tolerance.
 """
 import argparse
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from cases import ROOT, rel, residual_check, run_cases  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from sweep.cases import ROOT, rel, residual_check, run_cases  # noqa: E402
 
 FIGS = [("apparent_bending_modulus_MPa", "E_app MPa"), ("loss_factor", "eta"), ("W_D_J", "W_D mJ"),
         ("force_at_max_displacement_N", "F(20) N"), ("residual_displacement_mm", "resid mm"),

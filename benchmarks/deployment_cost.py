@@ -15,8 +15,8 @@ import argparse
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from cases import ROOT, run_case  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from sweep.cases import ROOT, run_case  # noqa: E402
 
 TARGET_S = {"fast": 180.0, "default": 600.0}
 DEPLOY = ["test.type=deploy", "bead.cone_angle_deg=40", "deploy.pose=hanging"]

@@ -34,8 +34,8 @@ import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from cases import PY, ROOT, rel, residual_check, run_case, run_cases  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from sweep.cases import PY, ROOT, rel, residual_check, run_case, run_cases  # noqa: E402
 from speed import run_at_commit, worktree  # noqa: E402
 
 import pandas as pd  # noqa: E402

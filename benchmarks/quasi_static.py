@@ -18,8 +18,8 @@ import argparse
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from cases import ROOT, rel, residual_check, run_cases  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from sweep.cases import ROOT, rel, residual_check, run_cases  # noqa: E402
 
 from ccpj.config import PARAMS  # noqa: E402
 

@@ -39,8 +39,8 @@ import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from cases import PY, ROOT, rel, run_case, run_cases  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from sweep.cases import PY, ROOT, rel, run_case, run_cases  # noqa: E402
 
 from ccpj.io import read_run_record  # noqa: E402
 

@@ -404,7 +404,7 @@ SCHEMA: tuple[Param, ...] = (
           "overlaps below this are not compared with the half-space approach (the ratio of two tiny numbers)", bounds=_NONNEG),
     # -- output --------------------------------------------------------------
     Param("output.sample_every_mm", float, 0.05, "mm", "chosen", "indenter travel between recorded samples", bounds=_POS),
-    Param("output.friction_by_pair", bool, False, "-", "issue 30 (the diagnosis of benchmarks/fidelity_gap.py)",
+    Param("output.friction_by_pair", bool, False, "-", "issue 30 (the diagnosis of studies/fidelity_gap.py)",
           "estimate friction by contact pair (bead-bead, string-bore, indenter-bead) at every sample, against "
           "YADE's one total (costs a pass over the contacts per sample)"),
     Param("output.contact_maps", bool, False, "-", "issue 30 (do 40 deg joints keep two contact areas, Text S1?)",

@@ -359,7 +359,7 @@ def leading_effect_test(null: dict, chi2_none: float, chi2_best: float) -> dict:
     the directions the library's effects move the features.  Its null distribution is not chi^2(1)
     (the best of several candidates is taken, an off value may sit at a bound, the surrogate is
     nonlinear, the noise of few repeats is not normal), so it is drawn (``null_draws``).
-    p = (1 + #{Lambda_draw >= Lambda}) / (1 + draws).  benchmarks/gap_test.py measures the false-alarm
+    p = (1 + #{Lambda_draw >= Lambda}) / (1 + draws).  studies/gap_test.py measures the false-alarm
     rate it gives on measured sets it did not draw."""
     lam = max(chi2_none - chi2_best, 0.0)
     chi_best = np.min(np.vstack([null["none"]] + list(null["refit"].values())), axis=0)

@@ -1,5 +1,5 @@
-"""Report sections of issue 11: the tensile and compressive tests (benchmarks/axial_physics.py)
-and the string laws (benchmarks/string_laws.py).  Each reads what its script wrote and
+"""Report sections of issue 11: the tensile and compressive tests (studies/axial_physics.py)
+and the string laws (studies/string_laws.py).  Each reads what its script wrote and
 returns HTML; its figures go next to the report (PNG + the CSV behind it)."""
 from __future__ import annotations
 
@@ -59,7 +59,7 @@ def axial_section(folder: Path, out: Path) -> str:
                         "knee_force_N", "peak_force_N", "loss_factor", "books_residual_pct") if c in df.columns]
     return ("<h2>Tensile and compressive tests (Figs. S4, S5, S18)</h2>"
             "<p>The beam along the loading axis, the crosshead on the tip bead (where the string is glued), the string "
-            "pretensioned and held (benchmarks/axial_physics.py).</p>"
+            "pretensioned and held (studies/axial_physics.py).</p>"
             + "<ul>" + "".join(f"<li>{html.escape(v)}</li>" for v in verdicts(df)) + "</ul>"
             + (f"<img src='{fig}'>" if fig else "") + _table(df[cols]))
 

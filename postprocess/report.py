@@ -316,8 +316,8 @@ def main(argv=None) -> int:
     sweeps = args.runs / "sweeps"
     disc = args.discrepancy or args.runs / "discrepancy"
     axial, laws = args.runs / "axial", args.runs / "string_laws"
-    deployment = args.runs / "deployment"        # benchmarks/deployment.py reports it (--section)
-    lattice = args.runs / "lattice"              # benchmarks/lattice_scale.py reports it (--section)
+    deployment = args.runs / "deployment"        # studies/deployment.py reports it (--section)
+    lattice = args.runs / "lattice"              # studies/lattice_scale.py reports it (--section)
     # run_all.sh --quick writes its fast-resolution runs to RUNS/quick and reports them on their own: in the
     # main report they would sit beside the default-resolution runs of the same cases
     quick = args.runs / "quick"

@@ -1,10 +1,10 @@
-"""The rules the benchmarks judge by (benchmarks/cases.py), checked on numbers whose answer is known."""
+"""The rules the benchmarks judge by (sweep/cases.py), checked on numbers whose answer is known."""
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from cases import RESIDUAL_FLOOR_MM, residual_check  # noqa: E402
+from sweep.cases import RESIDUAL_FLOOR_MM, residual_check  # noqa: E402
 
 
 def _m(resid_mm):

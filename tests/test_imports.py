@@ -90,11 +90,28 @@ def test_the_circle_finder_finds_a_circle(tmp_path, monkeypatch):
         raise AssertionError("a circle went unseen")
 
 
-def test_every_script_of_benchmarks_is_named_where_a_user_finds_it():
-    """A script in benchmarks/ is run by run_all.sh, read by a test, or named by a page of docs/ or the README
-    (the page it writes, or the one that says what it measured): a probe nobody names is a file nobody finds."""
+def test_every_study_and_benchmark_is_named_where_a_user_finds_it():
+    """A script in studies/ or benchmarks/ is run by run_all.sh, read by a test, or named by a page of docs/ or
+    the README (the page it writes, or the one that says what it measured): a probe nobody names is a file
+    nobody finds."""
     where = [ROOT / "README.md", ROOT / "run_all.sh"] + sorted((ROOT / "docs").glob("*.md")) + sorted(
         (ROOT / "tests").glob("*.py"))
     text = "\n".join(p.read_text() for p in where)
-    unnamed = [p.name for p in sorted((ROOT / "benchmarks").glob("*.py")) if p.name not in text]
-    assert not unnamed, "benchmarks no doc, test or run_all.sh names: " + ", ".join(unnamed)
+    unnamed = [f"{p.parent.name}/{p.name}" for folder in ("studies", "benchmarks")
+               for p in sorted((ROOT / folder).glob("*.py")) if f"{folder}/{p.name}" not in text]
+    assert not unnamed, "scripts no doc, test or run_all.sh names: " + ", ".join(unnamed)
+
+
+def test_studies_write_pages_and_benchmarks_measure():
+    """studies/ holds the scripts that write a page: each one's opening lines (its docstring, or a helper's
+    header) name the page, docs/<page>.md or a reports/ section or postprocess/report.py's; benchmarks/ holds
+    the ones that print a figure beside its baseline."""
+    import re
+    page = re.compile(r"docs/[\w_]+\.md|reports/|postprocess/report\.py")
+    nameless = []
+    for p in sorted((ROOT / "studies").glob("*.py")):
+        text = p.read_text()
+        head = text.split('"""')[1] if text.lstrip().startswith('"""') else text[:400]
+        if not page.search(head):
+            nameless.append(p.name)
+    assert not nameless, "studies whose opening lines name no page they write: " + ", ".join(nameless)

@@ -86,7 +86,7 @@ def test_a_failed_run_with_contacts_gets_the_half_space_diagnosis(tmp_path, cli)
 
 
 def test_the_results_page_reads_the_main_jobs_outputs_and_names_what_is_missing(tmp_path, cli):
-    """benchmarks/results.py (docs/results.md): a finished 40 deg run's figures beside the seed's, a failed 90 deg
+    """studies/results.py (docs/results.md): a finished 40 deg run's figures beside the seed's, a failed 90 deg
     run as failed, and every part the job did not write as missing, with where it was looked for."""
     runs = tmp_path / "runs"
     a = fake_run(runs, "bending_a40_50N", 40)
@@ -95,7 +95,7 @@ def test_the_results_page_reads_the_main_jobs_outputs_and_names_what_is_missing(
     rec["energy_books"] = {"friction_dissipation_J": 0.0177, "residual_fraction_of_loading_work": -1e-5}
     (a / "run.json").write_text(json.dumps(rec))
     assert cli("postprocess/metrics.py", a).returncode == 0
-    res = cli("benchmarks/results.py", "--runs", runs, "--reports", tmp_path / "rep", "--out", tmp_path / "results.md")
+    res = cli("studies/results.py", "--runs", runs, "--reports", tmp_path / "rep", "--out", tmp_path / "results.md")
     assert res.returncode == 0, res.stderr
     page = (tmp_path / "results.md").read_text()
     e_app = json.loads((a / "metrics.json").read_text())["apparent_bending_modulus_MPa"]
@@ -104,4 +104,4 @@ def test_the_results_page_reads_the_main_jobs_outputs_and_names_what_is_missing(
     for part in ("Table S2 | missing", "tensile and compressive tests | missing", "string laws: Fig. S22 | missing",
                  "rigid-bead model (Text S8) | missing"):
         assert part in page, part
-    assert cli("benchmarks/results.py", "--runs", tmp_path / "nowhere").returncode == 2
+    assert cli("studies/results.py", "--runs", tmp_path / "nowhere").returncode == 2

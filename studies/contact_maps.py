@@ -2,7 +2,7 @@
 of the bending stroke and after unloading, for 40 and 90 deg beads, rigid and compliant (bead.body_flexibility
 = 1), at 50 N.  Text S1: a 40 deg interface keeps two contact areas as it bends, a 90 deg one one.
 
-    /usr/bin/python3.11 benchmarks/contact_maps.py [--resolution fast] [--runs runs/contact_maps]
+    /usr/bin/python3.11 studies/contact_maps.py [--resolution fast] [--runs runs/contact_maps]
 
 Writes docs/figures/contact_map_<case>.png (postprocess/contact_map.py) and docs/contact_maps.md (the
 contact areas in the bending plane's section per joint and state).  Exit 1 when a run failed.
@@ -12,8 +12,8 @@ import datetime
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from cases import ROOT, run_cases  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from sweep.cases import ROOT, run_cases  # noqa: E402
 
 import pandas as pd  # noqa: E402
 
@@ -35,7 +35,7 @@ def main() -> int:
              for n, over in CASES.items()}
     res = run_cases(cases, args.runs)
     lines = ["# Contact maps (issue 30)", "",
-             f"Written by `benchmarks/contact_maps.py` on {datetime.date.today()} (model version {MODEL_VERSION}, "
+             f"Written by `studies/contact_maps.py` on {datetime.date.today()} (model version {MODEL_VERSION}, "
              f"{args.resolution} resolution, 50 N). Contact areas in the bending plane's section, per joint (0 = at "
              "the base) and state: the runs of loaded places from the top rim down the face to the tip at the bore "
              "and on to the bottom rim (`postprocess/contact_map.py`; rim, face, tip; + top, - bottom).", ""]

@@ -1,4 +1,4 @@
-"""What the benchmark scripts share: run a set of named cases (each a list of
+"""What the studies (studies/) and the benchmarks (benchmarks/) share: run a set of named cases (each a list of
 ``--set key=value`` overrides) as separate headless YADE processes, two at a
 time on this 2-core machine, skipping the cases whose run.json already says ok
 for the same configuration (yade_scripts/study.py's rule), and read back each

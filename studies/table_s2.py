@@ -4,7 +4,7 @@ table_s2 study): E_app and loss factor against the experiment (229.9 MPa, 0.54) 
 the seed's ABAQUS model (postprocess/report.py's TABLE_S2), the friction energy of
 the cycle against Text S1's 0.013 J.  Nothing is tuned to these numbers.
 
-    /usr/bin/python3.11 benchmarks/table_s2.py [--resolution default] [--runs runs/table_s2] [--set KEY=VALUE ...]
+    /usr/bin/python3.11 studies/table_s2.py [--resolution default] [--runs runs/table_s2] [--set KEY=VALUE ...]
 
 (--set adds overrides to every case, e.g. --set bead.body_flexibility=1 for the compliant beads of issue 30;
 give such a table its own --runs folder.)
@@ -17,8 +17,8 @@ import datetime
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from cases import ROOT, run_cases  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from sweep.cases import ROOT, run_cases  # noqa: E402
 
 import pandas as pd  # noqa: E402
 
@@ -78,7 +78,7 @@ def main() -> int:
 
 def markdown(rows: list, args) -> str:
     lines = [f"# Table S2 at {args.resolution} resolution" + (f" with {', '.join(args.set)}" if args.set else ""), "",
-             f"Written by `benchmarks/table_s2.py` on {datetime.date.today()} (model version {MODEL_VERSION}); 40 deg "
+             f"Written by `studies/table_s2.py` on {datetime.date.today()} (model version {MODEL_VERSION}); 40 deg "
              "beads unless the overrides say otherwise, 50 N. Seed FE and experiment: Table S2; friction energy: Text S1 "
              "(about 0.013 J at 0.15).", "",
              "| bead-bead friction | E_app MPa | seed FE | vs seed FE | experiment | loss factor | seed FE | experiment "

@@ -8,7 +8,7 @@ largest travel, the loss factor, the loading and returned work, the residual tra
 (friction, the cord, the beads' strain energy: Fig. S28's terms) and the cord's path lengthening.  The mesh
 study (fe_reference/beam/results/mesh_study/) gives the FE's own spread.
 
-    /usr/bin/python3.11 benchmarks/beam_fe_reference.py [--runs runs/beam_fe_reference]
+    /usr/bin/python3.11 studies/beam_fe_reference.py [--runs runs/beam_fe_reference]
 
 Writes docs/beam_fe_reference.md and docs/figures/beam_fe_reference.png.  A DEM run that stops (its energy books,
 say) is named there with its reason, and its column left out.
@@ -22,8 +22,8 @@ import json
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from cases import ROOT, rel, run_cases  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from sweep.cases import ROOT, rel, run_cases  # noqa: E402
 
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
@@ -269,7 +269,7 @@ def main(argv=None) -> int:
     figure(results, FIGURE)
     today = datetime.date.today().isoformat()
     lines = [f"# The open FE beam against the DEM of the same beam (issue 41)", "",
-             f"Written by `benchmarks/beam_fe_reference.py` on {today} at model version {C.MODEL_VERSION}. The FE: "
+             f"Written by `studies/beam_fe_reference.py` on {today} at model version {C.MODEL_VERSION}. The FE: "
              "`fe_reference/beam/beam_fe.py` (CalculiX 2.20, its README says what it holds and leaves out); the DEM: "
              "each FE folder's `dem_overrides.txt` at the default resolution, `output.friction_by_pair` on. Both "
              "curves through `postprocess/metrics.py`. What the tables say, and what they cannot: "

@@ -1,6 +1,6 @@
 """Issue 34's two hidden-effect cases, tried as a new user would, and the loop that the next test closes.
 
-    /usr/bin/python3.11 benchmarks/workflow_cases.py [--beam full|reduced] [--only CASE] [--out runs/workflow_cases]
+    /usr/bin/python3.11 studies/workflow_cases.py [--beam full|reduced] [--only CASE] [--out runs/workflow_cases]
                                                      [--docs]
 
 Measured sets made by the model itself (discrepancy/synthetic.py): bending at 40 and 90 deg, 50 N, fast
@@ -47,7 +47,7 @@ def base_config(out: Path, beam: str) -> Path:
     if beam == "reduced":
         return REDUCED
     path = out / "full_fast.toml"
-    write_text(path, "# the default beam at fast resolution (benchmarks/workflow_cases.py)\n[numerics]\nresolution = \"fast\"\n")
+    write_text(path, "# the default beam at fast resolution (studies/workflow_cases.py)\n[numerics]\nresolution = \"fast\"\n")
     return path
 
 
@@ -102,7 +102,7 @@ def main(argv=None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     base, cache = base_config(out, args.beam), out / "cache"
     doc = [f"# The discrepancy workflow on issue 34's cases ({args.beam} beam)", "",
-           f"Written by `benchmarks/workflow_cases.py --beam {args.beam} --docs` on {time.strftime('%Y-%m-%d')}: "
+           f"Written by `studies/workflow_cases.py --beam {args.beam} --docs` on {time.strftime('%Y-%m-%d')}: "
            f"{REPEATS} repeats, {NOISE:.0%} force scale, fast, bending at 40 and 90 deg and 50 N, seed {SEED}.", ""]
     for name in args.only or list(CASES):
         hidden = CASES[name]

@@ -16,7 +16,7 @@ friction over the cycle by contact pair (bead-bead, string-bore, indenter-bead; 
 sample, output.friction_by_pair, and checked against YADE's total) and the residual travel.  The seed's
 FE and experiment stand beside them (Table S2, Text S1).  Nothing is fitted.
 
-    /usr/bin/python3.11 benchmarks/fidelity_gap.py [--resolution default] [--angles 40 90] [--runs runs/fidelity_gap]
+    /usr/bin/python3.11 studies/fidelity_gap.py [--resolution default] [--angles 40 90] [--runs runs/fidelity_gap]
 
 Writes RUNS/fidelity_gap.csv and docs/fidelity_gap.md (the table as measured, with the date and the
 resolution).  Exit 1 when a run failed (the table still shows it, as a row that says why).
@@ -26,8 +26,8 @@ import datetime
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from cases import ROOT, run_cases  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from sweep.cases import ROOT, run_cases  # noqa: E402
 
 import pandas as pd  # noqa: E402
 
@@ -100,7 +100,7 @@ def seed_rows(angle: str) -> list[dict]:
 def markdown(table: pd.DataFrame, resolution: str) -> str:
     head = "| angle | candidate | " + " | ".join(h for _, h, _ in COLUMNS) + " |"
     lines = [f"# Fidelity gap: one candidate cause at a time (issue 30)", "",
-             f"Written by `benchmarks/fidelity_gap.py` on {datetime.date.today()} (model version {MODEL_VERSION}, "
+             f"Written by `studies/fidelity_gap.py` on {datetime.date.today()} (model version {MODEL_VERSION}, "
              f"{resolution} resolution, 50 N). Energies at 20 mm are against the cycle's start; friction is over the "
              "whole cycle, by contact pair as estimated sample by sample (`output.friction_by_pair`), with YADE's "
              "own total beside it.", "", head, "|" + " --- |" * (len(COLUMNS) + 2)]

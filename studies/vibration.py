@@ -1,6 +1,6 @@
 """Issue 42: how the jammed beam vibrates and settles, and how the cord tunes it (writes docs/vibration.md).
 
-    /usr/bin/python3.11 benchmarks/vibration.py [--resolution fast] [--runs runs/vibration] [--workers 2]
+    /usr/bin/python3.11 studies/vibration.py [--resolution fast] [--runs runs/vibration] [--workers 2]
         [--docs docs/vibration.md] [--section reports/vibration_section.html] [--skip-response]
 
 What it runs (each a headless yade_scripts/run_test.py --test vibration, on Dask through python3 -m sweep):
@@ -275,7 +275,7 @@ def figures(df: pd.DataFrame, runs: Path, resp: dict | None, figdir: Path) -> li
 def page(df, verdict_rows, resp, figs, wall_s, vtk_dir, resolution) -> str:
     ok = df[df.status == "ok"]
     lines = ["# Vibration: how the jammed beam rings, settles and is tuned by its cord (issue 42)", "",
-             "Written by `/usr/bin/python3.11 benchmarks/vibration.py"
+             "Written by `/usr/bin/python3.11 studies/vibration.py"
              + (f" --resolution {resolution}" if resolution != "fast" else "") + "` (the runs in `runs/vibration/`). "
              "The test: `yade_scripts/run_test.py --test vibration` (yade_scripts/vibration.py); the readings: "
              "ccpj/vibration.py. Every run: the beads' true mass, the tendon cord (`string.model = auto`), no "

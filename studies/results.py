@@ -1,6 +1,6 @@
 """The headline results of the main job, as a page: docs/results.md (the README links to it).
 
-    /usr/bin/python3.11 benchmarks/results.py [--runs runs] [--reports reports] [--out docs/results.md]
+    /usr/bin/python3.11 studies/results.py [--runs runs] [--reports reports] [--out docs/results.md]
 
 Reads what ./run_all.sh has just written, and nothing else: the bending cycles (RUNS/bending_a40_50N,
 RUNS/bending_a90_50N: metrics.json and run.json), Table S2 (RUNS/table_s2/table_s2.csv), the tensile
@@ -29,7 +29,7 @@ from ccpj import config as C  # noqa: E402
 from ccpj.cli import run_main  # noqa: E402
 from ccpj.io import write_text  # noqa: E402
 
-# the seed's numbers (Table S2; Text S1), as postprocess/report.py and benchmarks/table_s2.py quote them
+# the seed's numbers (Table S2; Text S1), as postprocess/report.py and studies/table_s2.py quote them
 SEED_E_APP_MPA = {"experiment": 229.9, 0.10: 216.6, 0.15: 242.6, 0.20: 263.0}
 SEED_LOSS = {"experiment": 0.54, 0.10: 0.34, 0.15: 0.47, 0.20: 0.59}
 SEED_FIG_S22_MM = {50.0: 48.0, 120.0: 66.0}
@@ -155,13 +155,13 @@ def rigid_rows(reports: Path) -> list[str]:
 
 
 def vibration_rows(runs: Path) -> list[str]:
-    """The ring-down of the 11-bead beam at 50 N, released from 1 mm (benchmarks/vibration.py, issue 42)."""
-    # the whole table (./run_all.sh --full, benchmarks/vibration.py) or its quick rows (the main job's)
+    """The ring-down of the 11-bead beam at 50 N, released from 1 mm (studies/vibration.py, issue 42)."""
+    # the whole table (./run_all.sh --full, studies/vibration.py) or its quick rows (the main job's)
     where = next((w for w in (runs / "vibration" / "tuning" / "results.csv", runs / "vibration_quick" / "tuning" / "results.csv")
                   if w.is_file()), runs / "vibration" / "tuning" / "results.csv")
     df = _csv(where)
     if df is None:
-        return [_row("vibration (issue 42)", "missing: ./run_all.sh --quick or --full, or benchmarks/vibration.py", "",
+        return [_row("vibration (issue 42)", "missing: ./run_all.sh --quick or --full, or studies/vibration.py", "",
                      "", where)]
     rows = []
     for angle in (40, 90):
@@ -191,7 +191,7 @@ def page(runs: Path, reports: Path) -> str:
     head = [
         "# Results of the main job",
         "",
-        f"Written by `benchmarks/results.py` from the outputs of `./run_all.sh` on {time.strftime('%Y-%m-%d')}, "
+        f"Written by `studies/results.py` from the outputs of `./run_all.sh` on {time.strftime('%Y-%m-%d')}, "
         f"commit {(meta.get('git_commit') or commit())[:7]} (the runs'), model version {meta.get('model_version', C.MODEL_VERSION)}, "
         f"{meta.get('resolution', '?')} resolution. Every number is read from the file named in its row; rerun the "
         "main job and this page follows. What the gaps to the seed mean, and what was tried: "

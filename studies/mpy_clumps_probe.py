@@ -1,10 +1,11 @@
 # Does YADE's MPI parallelism (yade.mpy, Debian's 2023.02a) run a scene of clumps, the lattice's kind of body?
+# A helper of studies/lattice_scale.py --mpi, whose page (docs/lattice.md) reports what it finds.
 #
-#   mpiexec --allow-run-as-root --oversubscribe -n 2 yade -n -x benchmarks/mpy_clumps_probe.py clumps|spheres
+#   mpiexec --allow-run-as-root --oversubscribe -n 2 yade -n -x studies/mpy_clumps_probe.py clumps|spheres
 #
 # Rank 0 (the master) builds a fixed floor and 40 two-sphere clumps above it (spheres: the 80 spheres loose, the
 # control), gives every body to the one worker's subdomain, and runs 300 steps with mp.mpirun; then the same
-# scene once more without MPI for the time it takes alone.  Prints one "MPY_PROBE ..." line per finding (benchmarks/lattice_scale.py --mpi
+# scene once more without MPI for the time it takes alone.  Prints one "MPY_PROBE ..." line per finding (studies/lattice_scale.py --mpi
 # reads them): whether mpirun ran, how far the clumps fell, and the two wall times.
 import sys
 import time

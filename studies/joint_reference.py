@@ -7,7 +7,7 @@ moment raised to 0.6 N m (past the rigid joint's opening, T l^2 / (2 R) = 0.45 N
 bead-bead friction 0.15.  Printed side by side: the rotation at each moment up and down, the string's
 elongation at the peak, the loop's area (the energy one joint dissipates in the cycle).
 
-    /usr/bin/python3.11 benchmarks/joint_reference.py [--resolution fast] [--runs runs/joint_reference]
+    /usr/bin/python3.11 studies/joint_reference.py [--resolution fast] [--runs runs/joint_reference]
 
 Writes docs/joint_reference.md.  Exit 1 when a run failed.
 """
@@ -19,8 +19,8 @@ import subprocess
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from cases import PY, ROOT  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from sweep.cases import PY, ROOT  # noqa: E402
 
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
@@ -71,7 +71,7 @@ def main() -> int:
     head = "| joint | " + " | ".join(f"{m:g} up" for m in levels) + " | " + \
            " | ".join(f"{m:g} down" for m in levels[-2::-1]) + " | back at 0 | string at peak mm | loop mJ |"
     lines = ["# One joint under a bending moment: the FE reference against the DEM (issue 30, item 3)", "",
-             f"Written by `benchmarks/joint_reference.py` on {datetime.date.today()} (model version {MODEL_VERSION}, "
+             f"Written by `studies/joint_reference.py` on {datetime.date.today()} (model version {MODEL_VERSION}, "
              f"DEM at {args.resolution} resolution; the FE's stored loop: `fe_reference/joint/results.json`, "
              f"{meta['wall_s']:.0f} s of CalculiX here). 40 deg beads, 50 N, bead-bead friction 0.15; the rotation "
              "of the second bead (rad) at each moment (N m) up to 0.6 N m and back.", "", head,

@@ -1,6 +1,6 @@
 """Issue 11, items 4 to 6: the string laws, alone and in the beam.
 
-    /usr/bin/python3.11 benchmarks/string_laws.py [--resolution fast] [--runs runs/string_laws] [--no-beam]
+    /usr/bin/python3.11 studies/string_laws.py [--resolution fast] [--runs runs/string_laws] [--no-beam]
 
 1. Fig. S22: the prescribed end displacement of the 380 mm string against the target
    tension, 0 to 120 N, with each string law: the law's own closed form (the string
@@ -24,8 +24,8 @@ import argparse
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from cases import ROOT, run_cases  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from sweep.cases import ROOT, run_cases  # noqa: E402
 
 import matplotlib  # noqa: E402
 matplotlib.use("Agg")

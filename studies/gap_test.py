@@ -1,6 +1,8 @@
 """Issue 34, item 0: how often does the discrepancy workflow cry wolf, and how often does it hear one?
 
-    /usr/bin/python3.11 benchmarks/gap_test.py [--draws 20] [--power-draws 3] [--out runs/gap_test] [--docs]
+    /usr/bin/python3.11 studies/gap_test.py [--draws 20] [--power-draws 3] [--out runs/gap_test] [--docs]
+
+--docs writes docs/gap_test.md.
 
 On the reduced beam of the tests (tests/data/discrepancy_base.toml: 5 beads, 4 mm, fast), bending at
 40 and 90 deg, 50 N, 3 repeats a condition with a repeat's force scale of 3 % and a load cell's
@@ -165,7 +167,7 @@ def main(argv=None) -> int:
     print("", *lines, sep="\n")
     if args.docs:
         doc = ["# The discrepancy workflow's gap test: false alarms and power", "",
-               f"Written by `benchmarks/gap_test.py --draws {args.draws} --power-draws {args.power_draws} --docs` on "
+               f"Written by `studies/gap_test.py --draws {args.draws} --power-draws {args.power_draws} --docs` on "
                f"{time.strftime('%Y-%m-%d')} ({(time.time() - t0) / 60:.0f} min here, model runs cached in OUT/cache reused; "
                f"every run anew, about 20 min): the reduced beam of the tests "
                f"(5 beads, 4 mm, fast), bending at 40 and 90 deg and 50 N, {REPEATS} repeats a condition with a "

@@ -1,6 +1,6 @@
 """Issue 32: the beam deploys itself from a slack cord, and the deployed beam against the ideal one.
 
-    /usr/bin/python3.11 benchmarks/deployment.py [--resolution fast] [--runs runs/deployment] [--quick]
+    /usr/bin/python3.11 studies/deployment.py [--resolution fast] [--runs runs/deployment] [--quick]
         [--docs docs/deployment.md] [--section reports/deployment_section.html] [--force]
 
 Cases (each a headless run of yade_scripts/run_test.py, two at a time):
@@ -33,8 +33,8 @@ import shutil
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from cases import ROOT, run_cases  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from sweep.cases import ROOT, run_cases  # noqa: E402
 
 import pandas as pd  # noqa: E402
 
@@ -155,7 +155,7 @@ def main(argv=None) -> int:
     print(dep.drop(columns=["status"]).to_string(index=False, float_format=lambda v: f"{v:.4g}"))
     print()
     print(bend.drop(columns=["status"]).to_string(index=False, float_format=lambda v: f"{v:.4g}"))
-    head = (f"Deployments at {args.resolution} resolution (`benchmarks/deployment.py --resolution {args.resolution}"
+    head = (f"Deployments at {args.resolution} resolution (`studies/deployment.py --resolution {args.resolution}"
             f"{' --quick' if args.quick else ''}`): {len(dep)} deployments, {len(bend)} bending tests.")
     if args.docs:
         figs = args.docs.parent / "figures"
@@ -166,7 +166,7 @@ def main(argv=None) -> int:
             shutil.copyfile(p, dst)
             shown.append(f"![{p.parent.name}](figures/{dst.name})")
         write_text(args.docs, "\n\n".join([
-            "# Self-deployment (issue 32)", "Written by `benchmarks/deployment.py`; the numbers below are that "
+            "# Self-deployment (issue 32)", "Written by `studies/deployment.py`; the numbers below are that "
             "run's, not copied by hand. " + head,
             (__doc__.split("\n\n")[4]).replace("\n", " "),
             "## The deployments", _md(dep.drop(columns=["status"])),

@@ -7,7 +7,7 @@ physics should show:
     compressive   the beads' own (contact) compliance, far stiffer, and whether it depends on
                   the cone angle.
 
-    /usr/bin/python3.11 benchmarks/axial_physics.py [--resolution fast|default|fine] [--runs runs/axial]
+    /usr/bin/python3.11 studies/axial_physics.py [--resolution fast|default|fine] [--runs runs/axial]
 
 Runs the cases two at a time (cached by configuration: a rerun costs nothing), writes
 RUNS/axial_tests.csv (one row per case: stiffnesses, knee, peak force, loop, tension
@@ -20,8 +20,8 @@ import argparse
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from cases import ROOT, run_cases  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from sweep.cases import ROOT, run_cases  # noqa: E402
 
 import pandas as pd  # noqa: E402
 

@@ -1,6 +1,6 @@
 """Issue 33: what a lattice deployment costs, one cell against the 2 x 2 x 2 lattice, and where larger ones go.
 
-    /usr/bin/python3.11 benchmarks/lattice_scale.py [--resolution fast] [--runs runs/lattice_scale]
+    /usr/bin/python3.11 studies/lattice_scale.py [--resolution fast] [--runs runs/lattice_scale]
         [--cells 1 2] [--stages deploy] [--docs docs/lattice.md] [--section reports/lattice_section.html]
         [--force] [--mpi]
 
@@ -31,7 +31,7 @@ from ccpj.io import write_text  # noqa: E402
 
 PY = "/usr/bin/python3.11"
 TARGET_MIN = 30.0                       # issue 33: a 2 x 2 x 2 deployment at fast resolution, at most
-MPI_PROBE = ROOT / "benchmarks" / "mpy_clumps_probe.py"
+MPI_PROBE = ROOT / "studies" / "mpy_clumps_probe.py"
 
 
 def run(cells: int, resolution: str, runs: Path, force: bool, stages: str) -> dict:
@@ -72,7 +72,7 @@ def row(rec: dict) -> dict:
 
 
 def mpi_probe() -> str:
-    """Two ranks of yade.mpy on loose spheres (the control) and on clumps (benchmarks/mpy_clumps_probe.py):
+    """Two ranks of yade.mpy on loose spheres (the control) and on clumps (studies/mpy_clumps_probe.py):
     what happened, in a line."""
     if shutil.which("mpiexec") is None:
         return "no mpiexec on this machine (Debian's openmpi-bin)"
@@ -164,7 +164,7 @@ def section(path: Path, recs: list, rows: list, args) -> None:
     """The report's lattice section: the runs' table, each one's stages in a line, its figure."""
     import html
     path.parent.mkdir(parents=True, exist_ok=True)
-    parts = [f"<h2>The cubic lattice (issue 33)</h2><p>benchmarks/lattice_scale.py --resolution {args.resolution} "
+    parts = [f"<h2>The cubic lattice (issue 33)</h2><p>studies/lattice_scale.py --resolution {args.resolution} "
              f"--stages {html.escape(args.stages)}: the deployment from the loosest start the contact model holds, "
              f"then the weight on the top face, the collapse and the redeployment where run (docs/lattice.md).</p>"]
     parts.append("<table class='t'><tr>" + "".join(f"<th>{html.escape(k)}</th>" for k in rows[0]) + "</tr>" + "".join(
@@ -238,7 +238,7 @@ def main(argv=None) -> int:
         s6 = recs[-1]["checks"]["text_s6"]
         write_text(args.docs, "\n\n".join([
             "# The 2 x 2 x 2 lattice (issue 33)",
-            f"Written by `benchmarks/lattice_scale.py --resolution {args.resolution} --stages {args.stages}"
+            f"Written by `studies/lattice_scale.py --resolution {args.resolution} --stages {args.stages}"
             f"{' --mpi' if args.mpi else ''}`; "
             "every number below is that run's. The model, its reading of Fig. S16 and what it leaves out: "
             "`ccpj/lattice.py`, `ccpj/joint_geometry.py`, `ccpj/tendon.py`, `yade_scripts/lattice.py`.",
@@ -246,7 +246,7 @@ def main(argv=None) -> int:
             "## Cost of a deployment", _md(rows),
             ("From one cell to eight: " + ", ".join(f"{k} x{v:.2f}" for k, v in growth.items()) + ".") if growth else "",
             verdict + "." if verdict else "", f"YADE's MPI parallelism (`yade.mpy`, two ranks, loose spheres as the "
-            f"control and a scene of clumps, benchmarks/mpy_clumps_probe.py): {mpi}.", mpi_reading(mpi, rows),
+            f"control and a scene of clumps, studies/mpy_clumps_probe.py): {mpi}.", mpi_reading(mpi, rows),
             "## What the runs found",
             *[f"**{r['lattice']['cells']} x {r['lattice']['cells']} x {r['lattice']['cells']}.** "
               + "; ".join(stage_lines(r)) + "." for r in recs],
