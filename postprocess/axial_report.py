@@ -52,7 +52,7 @@ def axial_section(folder: Path, out: Path) -> str:
         return ""
     df = pd.read_csv(csv)
     import sys
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "studies"))  # the verdicts live with the study that runs the cases
     from axial_physics import verdicts
     fig = figure_axial(folder, df, out)
     cols = [c for c in ("case", "status", "initial_stiffness_N_per_mm", "final_stiffness_N_per_mm", "string_stiffness_N_per_mm",

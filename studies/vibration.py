@@ -379,16 +379,18 @@ def main(argv=None) -> int:
         df = pd.read_csv(args.runs / "tuning" / "results.csv")
     else:
         df = tuning(args.runs, args.resolution, args.workers, args.quick)
-        vtk_over = [f"numerics.resolution={args.resolution}", "test.type=vibration", "bead.cone_angle_deg=40",
-                    "test.pretension_N=50", "vibration.amplitude_mm=1"]
-        one(args.runs / "vtk_ring", vtk_over, vtk=True)
+        if not args.quick:          # the VTK series of one ring-down (the quick rows leave it out)
+            vtk_over = [f"numerics.resolution={args.resolution}", "test.type=vibration", "bead.cone_angle_deg=40",
+                        "test.pretension_N=50", "vibration.amplitude_mm=1"]
+            one(args.runs / "vtk_ring", vtk_over, vtk=True)
     # the cases' own walls over the workers (a rerun that finds them done takes seconds; their cost is theirs)
     wall = df["wall_time_s"].sum() / args.workers
     resp = None if (args.skip_response or args.quick or args.from_results) else response(args.runs, args.resolution)
     vs = verdicts(df)
     figs = figures(df, args.runs, resp, args.docs.parent / "figures")
-    text = page(df, vs, resp, figs, wall, str((args.runs / "vtk_ring" / "vtk").relative_to(ROOT))
-                if (args.runs / "vtk_ring" / "vtk").is_dir() else None, args.resolution)
+    vtk_dir = (args.runs / "vtk_ring" / "vtk").resolve()
+    text = page(df, vs, resp, figs, wall, str(vtk_dir.relative_to(ROOT)) if vtk_dir.is_dir() and ROOT in vtk_dir.parents
+                else (str(vtk_dir) if vtk_dir.is_dir() else None), args.resolution)
     write_text(args.docs, text)
     if args.section:
         body = "".join(f"<p><b>{html.escape(v['claim'])}</b>: {'holds' if v['holds'] else 'does not hold'} "
