@@ -81,3 +81,13 @@ def reuse(out: Path, cfg: dict) -> Path | None:
             shutil.copytree(d, out / d.name)
     write_text(out / REUSED_NOTE, f"{src}\n")
     return src
+
+
+def complete(out: Path, cfg: dict) -> tuple[bool, Path | None]:
+    """Whether ``out`` need not run: (True, None) when it holds a finished run of ``cfg`` (entered, so that others
+    find it), (True, source) when one entered elsewhere was copied into it (reuse), (False, None) otherwise."""
+    if is_done(out, cfg):
+        enter(out, cfg)
+        return True, None
+    src = reuse(out, cfg)
+    return (True, src) if src is not None else (False, None)

@@ -55,7 +55,7 @@ def one(out: Path, over: list[str], vtk: bool = False) -> dict:
     from ccpj import config as C
     from ccpj import run_index
     cfg = C.load(None, over + (["output.vtk=true"] if vtk else []))
-    if not run_index.is_done(out, cfg) and run_index.reuse(out, cfg) is None:
+    if not run_index.complete(out, cfg)[0]:
         cmd = [PY, str(ROOT / "yade_scripts" / "run_test.py"), "--out", str(out)]
         for o in over:
             cmd += ["--set", o]

@@ -43,7 +43,6 @@ def run_case(root: str, python: str, name: str, overrides: list, base_config, ou
     from ccpj.cli import FINDING_STATUSES
     from ccpj.io import read_run_record, write_json
     from ccpj import run_index
-    from ccpj.run_index import is_done
 
     out_dir = Path(out)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -60,14 +59,13 @@ def run_case(root: str, python: str, name: str, overrides: list, base_config, ou
             time.sleep(1.0)
     waited_s = time.time() - t_wait
     try:
-        reused = None if force or is_done(out_dir, cfg) else run_index.reuse(out_dir, cfg)
-        if not force and is_done(out_dir, cfg):
+        done, reused = (False, None) if force else run_index.complete(out_dir, cfg)
+        if done:
             row["skipped"] = True
             if reused is not None:
                 row["reused_from"] = str(reused)     # the same resolved configuration, finished elsewhere
             rec = read_run_record(out_dir)
             row["wall_time_s"] = float(rec.get("wall_time_s", 0.0))
-            run_index.enter(out_dir, cfg)
         else:
             cmd = [python, str(Path(root) / "yade_scripts" / "run_test.py"), "--out", str(out_dir)]
             if base_config:

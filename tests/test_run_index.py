@@ -65,3 +65,12 @@ def test_a_run_entered_and_then_removed_is_run_again(tmp_path, monkeypatch):
     run_index.enter(tmp_path / "a", cfg)
     (tmp_path / "a" / "curve.csv").unlink()
     assert run_index.reuse(tmp_path / "b", cfg) is None
+
+
+def test_complete_says_done_here_read_from_elsewhere_or_to_run(tmp_path, monkeypatch):
+    monkeypatch.setenv(run_index.ENV, str(tmp_path / "index"))
+    cfg = C.load(None, [])
+    _finished(tmp_path / "a", cfg)
+    assert run_index.complete(tmp_path / "a", cfg) == (True, None)          # and it is entered on the way
+    assert run_index.complete(tmp_path / "b", cfg) == (True, (tmp_path / "a").resolve())
+    assert run_index.complete(tmp_path / "c", C.load(None, ["bead.cone_angle_deg=90"])) == (False, None)

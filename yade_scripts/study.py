@@ -30,7 +30,6 @@ sys.path.insert(0, str(ROOT))
 
 from ccpj import config as C  # noqa: E402
 from ccpj import run_index  # noqa: E402
-from ccpj.run_index import is_done  # noqa: E402
 
 PY = "/usr/bin/python3.11"
 
@@ -70,10 +69,10 @@ def main(argv=None) -> int:
     todo = []
     for n, (name, over) in enumerate(cases.items(), 1):
         cfg = C.load(overrides=over + extra)
-        if not args.force and is_done(args.runs / name, cfg):
-            run_index.enter(args.runs / name, cfg)
+        done, src = (False, None) if args.force else run_index.complete(args.runs / name, cfg)
+        if done and src is None:
             print(f"[{n}/{len(cases)}] {name}: complete for this configuration, skipped (--force reruns)", flush=True)
-        elif not args.force and (src := run_index.reuse(args.runs / name, cfg)) is not None:
+        elif done:
             print(f"[{n}/{len(cases)}] {name}: read from {src} (the same resolved configuration and model version)",
                   flush=True)
         else:
