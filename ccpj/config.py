@@ -26,7 +26,7 @@ from typing import Any
 from ccpj.bead_geometry import BeadGeometry
 from ccpj.errors import ConfigError, fmt_number as _fmt
 from ccpj.si_units import SI, si  # noqa: F401  (re-exported: callers resolve a configuration as C.si(cfg))
-from ccpj.string_law import ogden_parameters
+from ccpj.string_law import ogden_parameters, string_area
 
 
 @dataclass(frozen=True)
@@ -562,7 +562,7 @@ def vibration_cord_scale(cfg: dict) -> float:
     except ConfigError:
         return 1.0          # validate() names the impossible geometry
     beads = (b["count"] - 1) * geom.inertia(b["density_kg_m3"])[0]
-    cord = s["density_kg_m3"] * math.pi * (0.5e-3 * s["diameter_mm"]) ** 2 * b["count"] * b["length_mm"] * 1e-3
+    cord = s["density_kg_m3"] * string_area(1e-3 * s["diameter_mm"]) * b["count"] * b["length_mm"] * 1e-3
     return float(f"{max(1.0, cfg['vibration']['cord_mass_fraction'] * beads / cord):.3g}")
 
 

@@ -287,7 +287,7 @@ def ringdown(t, z, dissipation=None, friction=None, kinetic=None, energy=None, f
     out["cycles"] = cycles
     if energy is not None and kinetic is not None and len(cycles) >= 2:
         # the rest's own energy at a turn: the mechanical energy there less the period's vibration energy
-        e, k = np.asarray(energy, float), np.asarray(kinetic, float)
+        e = np.asarray(energy, float)
         rest = [float(np.interp(tt[i], t, e)) - cycles[i]["energy_J"] for i in (0, len(cycles) - 1)]
         out["settling_energy_J"] = rest[1] - rest[0]
     deltas = np.array([c["log_decrement"] for c in cycles], float)
