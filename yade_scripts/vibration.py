@@ -68,13 +68,20 @@ class PointLoad:
         self.force = 0.0
         self.work = 0.0
         self._z_now = self._z_last = None
+        self._idle = False
 
     def point(self) -> np.ndarray:
         st = O.bodies[self.id].state
         return np.array(vec3(st.pos)) + rotation_matrix(st.ori) @ self.local
 
     def apply(self) -> None:
-        self.force = f = float(self.force_of_time(O.time - self.t0))
+        f = float(self.force_of_time(O.time - self.t0))
+        # nothing to set while the force stays zero (a blow's ring after its pulse): the body's own permanent
+        # force was put back on the step the force reached zero
+        self._idle = f == 0.0 and self.force == 0.0
+        self.force = f
+        if self._idle:
+            return
         p = self.point()
         self._z_now = p[2]
         if self._z_last is None:
@@ -86,6 +93,9 @@ class PointLoad:
         O.forces.setPermT(self.id, T0 + V3(*[float(x) for x in torque]))
 
     def after_step(self) -> None:
+        if self._idle:
+            self._z_last = None         # the midpoint starts again with the force
+            return
         self.work += -self.force * 0.5 * (self.point()[2] - self._z_last)
         self._z_last = self._z_now
 
