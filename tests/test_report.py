@@ -50,7 +50,7 @@ def test_metrics_and_report_from_run_folders(tmp_path, cli):
 
 
 def test_study_skips_a_complete_case_with_the_same_configuration(tmp_path):
-    from yade_scripts.study import is_done
+    from ccpj.run_index import is_done
     cfg = C.load(overrides=["bead.cone_angle_deg=40"])
     d = fake_run(tmp_path, "c", 40)
     assert is_done(d, cfg)
