@@ -22,6 +22,8 @@ from typing import Callable
 import numpy as np
 import pandas as pd
 
+from sweep.chart import LOWEST_STATES, loss_factor_changes, stiffness_ratios
+
 E = "apparent_bending_modulus_MPa"
 # E_app from the initial tangent (the first 1 % of the travel, ccpj/metrics.py): the beads' own stiffness trends
 # (Figs. S26b/c, S27b) are judged on it, as issue 41 asks: E_app's 10 % window reads the plateau once the joints
@@ -38,6 +40,8 @@ STEP_TOL = 0.03
 FLAT_MAX = 0.10
 FLAT_ETA_ABS = 0.02
 TUNABILITY_CLAIM = 35.0          # the paper: E_app tunable over more than 35 times by the pretension
+DAMPING_CLAIM = 0.50             # the paper: the damping capability changed by over 50 % by the pretension
+CHART = "tunability_chart"       # the table both claims are read from (sweep/chart.py)
 
 
 @dataclass
@@ -159,16 +163,32 @@ def _stiffer_with(table: str, key: str, xlabel: str) -> Callable:
 
 
 def _tunability(r):
-    df = r["fig_s38_pretension_a40"]
-    x, y = _series(df, "test.pretension_N", E)
-    miss = _need(2, (x, y))
-    if miss:
-        return None, miss
-    ratio = float(y.max() / y.min()) if y.min() > 0 else float("inf")
-    failed = df[df["status"] != "ok"]["case"].tolist()
-    return ratio > TUNABILITY_CLAIM, (f"E_app {y.min():.4g} MPa (T {x[np.argmin(y)]:g} N) to {y.max():.4g} MPa "
-                                      f"(T {x[np.argmax(y)]:g} N): x{ratio:.2f}"
-                                      + (f"; not run ok: {', '.join(failed)}" if failed else ""))
+    """The largest E_app ratio over the tension at any cone angle, for each choice of the softest state
+    (sweep/chart.py LOWEST_STATES): the claim is held when the largest of them all exceeds 35."""
+    ratios = stiffness_ratios(r[CHART])
+    if not ratios:
+        return None, "no cone angle has a seated run ok"
+    parts = []
+    for name, _, _ in LOWEST_STATES:
+        mine = [q for q in ratios if q.lowest == name]
+        if mine:
+            q = max(mine, key=lambda q: q.ratio)
+            parts.append(f"from {name}: x{q.ratio:.1f} at {q.angle_deg:g} deg ({q.low:.4g} MPa at {q.low_tension_N:g} N "
+                         f"{q.low_start} to {q.high:.4g} MPa at {q.high_tension_N:g} N)")
+    best = max(ratios, key=lambda q: q.ratio)
+    return best.ratio > TUNABILITY_CLAIM, "; ".join(parts)
+
+
+def _damping_tunability(r):
+    """The largest relative change of the loss factor from a lower tension to a higher at any cone angle."""
+    changes = loss_factor_changes(r[CHART])
+    if not changes:
+        return None, "no cone angle has two tensions ok"
+    best = max(changes, key=lambda c: abs(c.relative))
+    return abs(best.relative) > DAMPING_CLAIM, (
+        f"largest at {best.angle_deg:g} deg: eta {best.eta_low:.4f} at {best.low_tension_N:g} N {best.low_start} to "
+        f"{best.eta_high:.4f} at {best.high_tension_N:g} N ({best.relative:+.0%}); at each angle: "
+        + ", ".join(f"{c.angle_deg:g} deg {c.relative:+.0%} ({c.low_tension_N:g} -> {c.high_tension_N:g} N)" for c in changes))
 
 
 def _cone_angle(r):
@@ -280,8 +300,11 @@ TRENDS = (
     Trend("higher pretension is stiffer", "Fig. S38 (FE), Fig. S8 (experiment)", ("fig_s38_pretension_a40",),
           "E_app rises > 5 % with the pretension, no step back > 3 %",
           _stiffer_with("fig_s38_pretension_a40", "test.pretension_N", "T N")),
-    Trend("E_app is tunable over more than 35 times by the pretension", "the paper's main text", ("fig_s38_pretension_a40",),
-          "max/min of E_app over the pretension sweep > 35", _tunability),
+    Trend("E_app is tunable over more than 35 times by the pretension", "the paper's main text", (CHART,),
+          "the largest E_app ratio over 5-140 N at any cone angle 30-90 deg, from any softest state (seated at 10 N, "
+          "the softest seated beam that holds, the softest deployed one) to the stiffest seated, > 35", _tunability),
+    Trend("the pretension changes the damping capability by over 50 %", "the paper's main text", (CHART,),
+          "the largest |eta(higher T) - eta(lower T)| / eta(lower T) at any cone angle > 0.5", _damping_tunability),
     Trend("concavo-convex beads dissipate by friction, flat ones hardly", "Text S1 (0.013 J vs 0.001 J), Fig. S23",
           ("fig_s20_cone_angle",), "eta(40) > eta(90) and friction energy(40) > 3 x friction energy(90)", _cone_angle),
     Trend("angled beads facilitate alignment when the beam deploys", "Text S1 (on Fig. 3); Movies S1, S8",

@@ -104,14 +104,30 @@ def test_monotone_rule():
     assert T.monotone(np.array([120.0, 100.0]), -1)[0]
 
 
+def _chart(rows):
+    """A tunability chart's results: (angle, tension, start, E_app, eta, status) a row."""
+    return pd.DataFrame([{"case": f"c{i}", "bead.cone_angle_deg": a, "test.pretension_N": t, "test.start": s,
+                          "apparent_bending_modulus_MPa": e, "loss_factor": eta, "status": st}
+                         for i, (a, t, s, e, eta, st) in enumerate(rows)])
+
+
 def test_pretension_trend_and_tunability_judged_from_numbers():
     df = _frame("test.pretension_N", [10, 50, 120], [10.0, 200.0, 400.0])
     res = {j.trend: j for j in T.judge({"fig_s38_pretension_a40": df})}
     assert res["higher pretension is stiffer"].held is True
+    # the claims read the chart: x40 only from the deployed beam, x8 from the seated one at 10 N
+    chart = _chart([(40, 5, "ideal", 20.0, 0.10, "not_held"), (40, 10, "ideal", 50.0, 0.10, "ok"),
+                    (40, 140, "ideal", 400.0, 0.14, "ok"), (40, 5, "deployed", 10.0, 0.05, "ok"),
+                    (90, 10, "ideal", 100.0, 0.01, "ok"), (90, 140, "ideal", 300.0, 0.012, "ok")])
+    res = {j.trend: j for j in T.judge({"tunability_chart": chart})}
     tun = res["E_app is tunable over more than 35 times by the pretension"]
-    assert tun.held is True and "x40.00" in tun.numbers
-    df2 = _frame("test.pretension_N", [10, 50, 120], [100.0, 200.0, 400.0])
-    assert {j.trend: j for j in T.judge({"fig_s38_pretension_a40": df2})}[tun.trend].held is False
+    assert tun.held is True and "from seated, 10 N: x8.0 at 40 deg" in tun.numbers
+    assert "from deployed, softest: x40.0 at 40 deg" in tun.numbers
+    damp = res["the pretension changes the damping capability by over 50 %"]
+    assert damp.held is True and "+180%" in damp.numbers            # 0.05 deployed at 5 N -> 0.14 at 140 N
+    tame = chart[chart["test.start"] == "ideal"]
+    res = {j.trend: j for j in T.judge({"tunability_chart": tame})}
+    assert res[tun.trend].held is False and res[damp.trend].held is False     # x8, +40 %
 
 
 def test_trend_not_judged_when_cases_failed():
