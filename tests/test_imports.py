@@ -3,7 +3,7 @@ ground, holds no circle.  Every import counts, the ones inside functions too (a 
 a circle hides).
 
     ccpj  <-  yade_scripts, theory, bead_meshes, fe_reference  (the engine and the references)
-    ccpj  <-  postprocess  <-  sweep  <-  discrepancy            (the data flows up; nothing climbs back)
+    ccpj  <-  postprocess  <-  sweep  <-  discrepancy, design    (the data flows up; nothing climbs back)
 """
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from collections import defaultdict
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ("ccpj", "yade_scripts", "theory", "bead_meshes", "fe_reference", "postprocess", "sweep", "discrepancy")
+PACKAGES = ("ccpj", "yade_scripts", "theory", "bead_meshes", "fe_reference", "postprocess", "sweep", "discrepancy", "design")
 ALLOWED = {
     "ccpj": set(),
     "yade_scripts": {"ccpj"},
@@ -22,6 +22,7 @@ ALLOWED = {
     "postprocess": {"ccpj"},
     "sweep": {"ccpj", "postprocess"},
     "discrepancy": {"ccpj", "postprocess", "sweep"},
+    "design": {"ccpj", "postprocess", "sweep"},
 }
 
 
