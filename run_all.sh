@@ -75,6 +75,16 @@ else
   add "vibration: the tuning table's quick rows ($runs/vibration_quick)" 400 \
       "$PY studies/vibration.py --quick --runs $runs/vibration_quick --docs reports/vibration_quick.md --section reports/vibration_section.html"
 fi
+# issue 44: the main job and --quick write the design chart's page from the stored fast chart (its runs are
+# studies/tunability.py's, about 30 min); --full runs the chart at default resolution
+rm -f reports/tunability_section.html
+if [[ -n "$full" ]]; then
+  add "the tunability chart at default resolution ($runs/tunability, reports/tunability_default.md)" 3000 \
+      "$PY studies/tunability.py --resolution default --skip-validation --runs $runs/tunability --docs reports/tunability_default.md --section reports/tunability_section.html"
+else
+  add "the tunability chart and the inverse design, from the stored fast chart (reports/tunability.md)" 40 \
+      "$PY studies/tunability.py --stored --docs reports/tunability.md --section reports/tunability_section.html"
+fi
 if [[ -n "$quick" && -n "$sweeps" ]]; then
   add "parametric sweeps, quick rows at fast resolution ($runs/sweeps, Dask local cluster)" 500 \
       "$PY -m sweep.studies --quick $force --out $runs/sweeps"
@@ -115,6 +125,7 @@ report() {
   [[ -f reports/deployment_section.html ]] && sections+=(--section reports/deployment_section.html)
   [[ -f reports/lattice_section.html ]] && sections+=(--section reports/lattice_section.html)
   [[ -f reports/vibration_section.html ]] && sections+=(--section reports/vibration_section.html)
+  [[ -f reports/tunability_section.html ]] && sections+=(--section reports/tunability_section.html)
   $PY postprocess/report.py --runs "$runs" --out reports "${sections[@]}" || return 1
   # the headline table the README links to is the default run's; a quick run's stays in reports/
   results="docs/results.md"; [[ -n "$quick" ]] && results="reports/results.md"

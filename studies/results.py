@@ -177,6 +177,28 @@ def vibration_rows(runs: Path) -> list[str]:
     return rows
 
 
+def tunability_rows(runs: Path) -> list[str]:
+    """The paper's two tunability claims from the design chart (issue 44): the default-resolution chart of
+    ./run_all.sh --full if it ran, else the stored fast one (studies/tunability.py)."""
+    from sweep.trends import CHART, judge
+    where = next((w for w in (runs / "tunability" / "chart_default" / "results.csv",
+                              ROOT / "sweep" / "tables" / "tunability" / "chart_fast.csv") if w.is_file()), None)
+    if where is None:
+        return [_row("tunability chart (issue 44)", "missing: studies/tunability.py", "", "", "")]
+    judged = {j.trend: j for j in judge({CHART: pd.read_csv(where)})}
+    shown = where.relative_to(ROOT) if ROOT in where.parents else where
+    rows = []
+    for trend, quantity, claim in (
+            ("E_app is tunable over more than 35 times by the pretension",
+             "tunability chart, 30-90 deg, 5-140 N: the largest E_app ratio over the tension", "more than 35 times"),
+            ("the pretension changes the damping capability by over 50 %",
+             "tunability chart, 30-90 deg, 5-140 N: the largest change of the loss factor", "over 50 %")):
+        j = judged.get(trend)
+        if j is not None:
+            rows.append(_row(quantity, f"{j.verdict}: {j.numbers}", claim, "the paper's main text", shown))
+    return rows
+
+
 def commit() -> str:
     try:
         return subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
@@ -187,7 +209,8 @@ def commit() -> str:
 
 def page(runs: Path, reports: Path) -> str:
     bend, meta = bending_rows(runs)
-    rows = bend + table_s2_rows(runs) + axial_rows(runs) + string_rows(runs) + rigid_rows(reports) + vibration_rows(runs)
+    rows = (bend + table_s2_rows(runs) + axial_rows(runs) + string_rows(runs) + rigid_rows(reports) + vibration_rows(runs)
+            + tunability_rows(runs))
     head = [
         "# Results of the main job",
         "",
