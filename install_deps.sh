@@ -5,11 +5,12 @@
 #   YADE 2023.02a and the Debian Python 3.11 stack it runs in; CalculiX (ccx 2.20) and gmsh's Python API for
 #   the finite-element references of fe_reference/ (the single-bead body compliance that bead.body_flexibility
 #   reads is stored there; the FE is rerun by the tests on a coarse mesh); pint for the units of the measured
-#   exports that `python3 -m discrepancy import` reads.
+#   exports that `python3 -m discrepancy import` reads; scikit-learn for the inverse design's Gaussian processes
+#   (design/surrogate.py).
 set -euo pipefail
 
 PACKAGES=(yade python3-numpy python3-scipy python3-pandas python3-matplotlib python3-stl python3-pytest python3-distributed
-          calculix-ccx python3-gmsh python3-pint)
+          calculix-ccx python3-gmsh python3-pint python3-sklearn)
 # optional extras, installed only when asked: chromium renders the report to PNG
 if [[ "${1:-}" == "--with-chromium" ]]; then PACKAGES+=(chromium); fi
 
