@@ -432,9 +432,11 @@ def main(argv=None) -> int:
         rel = os.path.relpath(figdir, args.section.parent)
         body = "".join(f"<p><b>{html.escape(j.trend)}</b>: {j.verdict} ({html.escape(j.numbers)})</p>" for j in judged)
         imgs = "".join(f'<img src="{rel}/{f}" style="max-width:100%">' for f in figs.values() if f)
-        work = f"<h3>A worked design</h3><pre>{html.escape(worked_text)}</pre>" if worked_text else ""
+        work = (f"<h3>A worked design</h3><pre style='white-space:pre-wrap'>{html.escape(worked_text)}</pre>"
+                if worked_text else "")
+        shown = os.path.relpath(args.docs, ROOT) if ROOT in args.docs.resolve().parents else str(args.docs)
         write_text(args.section, f"<section><h2>Design with it: the tunability chart (issue 44)</h2>{body}{imgs}{work}"
-                                 f"<p>Details: {html.escape(str(args.docs))}</p></section>\n")
+                                 f"<p>Details: {html.escape(shown)}</p></section>\n")
     for j in judged:
         print(f"{j.verdict.upper()}: {j.trend} -- {j.numbers}")
     for fname, g in loo.groupby("figure", sort=False):
