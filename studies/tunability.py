@@ -83,7 +83,7 @@ VALIDATION_TARGETS = [
     (["F_max_N=4"], ["bead.cone_angle_deg=72"]),
 ]
 WORKED = (["E_app_MPa=200", "loss_factor_min=0.06"], [])
-LOO_COVERAGE_MIN = 0.80            # the issue's bar, applied to the chart's own runs too
+CHART_BUDGET_MIN = 45              # issue 44: the whole chart at fast resolution on this machine
 
 
 def chart_runs(runs: Path, resolution: str, workers: int) -> tuple[pd.DataFrame, dict]:
@@ -446,6 +446,9 @@ def main(argv=None) -> int:
     if val is not None and len(val):
         v = val[val["status"] == "ok"]
         print(f"held-out designs: {int(v['targeted_inside'].sum())} of {len(v)} inside the stated interval")
+    print(f"the chart: {meta['cases']} cases, {meta['case_wall_s'] / 60:.1f} min of case walls, "
+          f"{meta['case_wall_s'] / 60 / meta['workers']:.1f} min on {meta['workers']} workers cold "
+          f"(issue 44's budget at fast: {CHART_BUDGET_MIN} min); its sweep call took {meta['this_call_s'] / 60:.1f} min")
     print(f"tunability study: {(time.time() - t0) / 60:.1f} min; wrote {args.docs}")
     return 0
 
