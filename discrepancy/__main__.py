@@ -110,7 +110,9 @@ def main(argv=None) -> int:
     extra_runs = result["runs_beyond_the_first_stage"]
     print_flush(f"discrepancy: intervals, not_excluded and next_test cost {extra_runs['intervals, not_excluded and next_test']} "
                 f"runs beyond the first stage's {extra_runs['first_stage']}")
-    print_flush(f"discrepancy: {result['verdict']}" + (f": {named}" if named else "") + f" ({result['reason']}); "
+    tied = " ~ ".join(t["name"] for t in result.get("tied_effects", []))
+    print_flush(f"discrepancy: {result['verdict']}" + (f": {named}" if named else f": {tied}" if tied else "")
+                + f" ({result['reason']}); "
                 f"gap {result['gap_norm_before']:.3g} -> {result['gap_norm_after']:.3g}; {args.out / 'discrepancy.json'}")
     return 0
 

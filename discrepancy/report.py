@@ -139,6 +139,11 @@ def write_report(result: dict, conditions, model, out: Path) -> Path:
              _gap_test_line(result),
              f"<p>gap norm (RMS z) before {result['gap_norm_before']:.3g}, after {result['gap_norm_after']:.3g} "
              f"(shrink {result['shrink']:.1%}); measured data {html.escape(result['measured_folder'])}</p>"]
+    for t in result.get("tied_effects", []):      # verdict "ambiguous": each effect that explains the data alike
+        iv = f", the data cannot reject {t['interval'][0]:.4g} to {t['interval'][1]:.4g}" if t.get("interval") else ""
+        parts.append(f"<p>explains the data as well as the others listed ({html.escape(t['name'])}): "
+                     f"<b>{html.escape(t['key'])} = {html.escape(_with_unit(t['value'], t['unit']))}</b>{iv} "
+                     f"(BIC {t['bic_behind_leader']:.3g} behind the leader; not applied: nothing is named)</p>")
     for key, p in result["parameters"].items():
         iv = (f"; the data cannot reject {p['interval'][0]:.4g} to {p['interval'][1]:.4g} at {p['level']:.0%}"
               + "".join(f", run at {e['value']:.4g}: chi2 {e['chi2']:.3g} ({'agrees' if e['within'] else 'does not agree'})"

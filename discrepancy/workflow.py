@@ -32,8 +32,11 @@ interval and the effects not ruled out are read in profile.py.
    runner-up by MARGIN_RUNNER (6: "strong"), its drop of chi^2 is beyond what
    its own fit takes off noise alone (``own_effect_test``, p < ALPHA: BIC
    reads chi^2 as normal, and a repeat's common scale is not), and its own
-   gap is no longer significant.  Otherwise the verdict is "unexplained" and
-   nothing is named.
+   gap is no longer significant.  When it misses only the runner-up margin and
+   two or more effects within it each pass the other three tests, the verdict
+   is "ambiguous": nothing is named, each tied effect is listed with its value
+   and interval (``tied_effects``), and next_test is the test that separates
+   them.  Otherwise the verdict is "unexplained" and nothing is named.
    The pattern across features and conditions is what separates the
    candidates: each one's chi^2 sums every feature of every condition.
 4. A second effect, by forward selection (``max_effects`` 2, the default):
@@ -326,6 +329,31 @@ def _short_lead(name: str, reference: str, d_ref: float, d_runner: float) -> str
             f"(BIC; {MARGIN_NONE:g} and {MARGIN_RUNNER:g} required)")
 
 
+def _tied(ranking: list, leader: dict, candidates: dict, evaluated: dict, measured: dict, null: dict,
+          chi2_none: float) -> list[dict]:
+    """The effects that explain the data as well as the leader: within MARGIN_RUNNER of its BIC, each beating
+    "no effect" by MARGIN_NONE, its drop of chi^2 beyond what its fit takes off noise alone, and its own gap no
+    longer significant; each with its value and the interval its data cannot reject (from the surrogate,
+    without check runs).  [] unless at least two do."""
+    ref = next(r["bic"] for r in ranking if r["name"] == "no effect")
+    out = []
+    for r in ranking:
+        if r["name"] == "no effect" or r["name"] not in candidates or not math.isfinite(r["bic"]):
+            continue
+        if r["bic"] - leader["bic"] >= MARGIN_RUNNER or ref - r["bic"] < MARGIN_NONE:
+            continue
+        effect, value, gaps = candidates[r["name"]]
+        sig, p = significant(gaps, null["refit"].get(effect.name))
+        own = own_effect_test(null, effect.name, chi2_none - chi2(gaps)[0])
+        if sig or own["p_value"] >= ALPHA:
+            continue
+        iv = interval(effect, evaluated[effect.name], measured, value, null=null)
+        out.append({"name": effect.name, "key": effect.key, "value": value, "unit": effect.unit,
+                    "bic_behind_leader": r["bic"] - leader["bic"], "gap_p_after": p,
+                    "interval": iv["interval"] if iv else None})
+    return out if len(out) >= 2 else []
+
+
 def _parameter(effect, value) -> dict:
     return {effect.key: {"value": value, "unit": effect.unit, "effect": effect.name, "bounds": list(effect.bounds)}}
 
@@ -398,7 +426,18 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
                     f"{first.name} takes {own['lambda']:.3g} off chi2, which noise alone gives it with p = "
                     f"{own['p_value']:.3g} >= {ALPHA} ({own['draws']} draws)")
             elif not sig_after:
-                if d_runner < MARGIN_RUNNER:
+                tied = _tied(ranking, best_r, candidates, evaluated, measured, null, s0) if d_runner < MARGIN_RUNNER else []
+                if len(tied) >= 2:
+                    # two or more effects explain the data alike: a verdict of its own, nothing named, each
+                    # with its value and interval (issue 47: "unexplained" told a user that none does)
+                    verdict, result["tied_effects"] = "ambiguous", tied
+                    reason = (" and ".join(f"{t['name']} ({t['key']} = {t['value']:.4g}"
+                                           + (f", [{t['interval'][0]:.4g}, {t['interval'][1]:.4g}]" if t.get("interval")
+                                              else "") + ")" for t in tied)
+                              + f" explain the data alike: BIC within {MARGIN_RUNNER:g} of each other (the runner-up "
+                                f"{d_runner:.3g} behind), each beats no effect by {MARGIN_NONE:g} and leaves no significant "
+                                f"gap; next_test is the test that would tell them apart")
+                elif d_runner < MARGIN_RUNNER:
                     verdict, reason = "unexplained", lead
                 else:
                     verdict, named, parameters, gaps_after = "explained", [first.name], _parameter(first, value), gaps1

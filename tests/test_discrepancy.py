@@ -369,6 +369,49 @@ def test_a_second_effect_is_added_by_forward_selection():
     assert off["verdict"] == "unexplained" and off["named_effects"] == [] and "significant gap" in off["reason"]
 
 
+class TieModel(FormulaModel):
+    """The formulas with the bead modulus and the edge radius acting alike: every feature depends on them only
+    through ln(E / 0.571 GPa) - 0.6 (Rp - 0.5 mm), so that no test these formulas can run tells them apart."""
+
+    def features(self, cond, overrides):
+        cfg = self.config(cond, overrides)
+        mu = C.get(cfg, "friction.bead_bead") - 0.15
+        x = math.log(C.get(cfg, "bead.youngs_modulus_GPa") / 0.571) - 0.6 * (C.get(cfg, "bead.edge_radius_mm") - 0.5)
+        scale = 1.0 if cond.name == "a40" else 1.1
+        return {"apparent_bending_modulus_MPa": 300 * scale * (1 + 0.5 * x), "loss_factor": 0.10 / scale + 0.6 * mu,
+                "peak_force_N": 5 * scale * (1 + 0.3 * x + 0.5 * mu), "residual_displacement_mm": 0.4 + 2 * mu - 0.3 * x,
+                "W_D_J": 0.018 * (1 + 3 * mu + 0.2 * x)}
+
+
+def test_two_effects_that_act_alike_are_called_ambiguous_not_unexplained():
+    """Issue 47: data that two effects of the library explain equally get the verdict "ambiguous", each effect
+    with its value and interval, nothing named; one effect alone on the same model is still named."""
+    from discrepancy import workflow as W
+    from discrepancy.measured import Condition
+    truth = TieModel(["bead.edge_radius_mm=0.8"])
+    conds = []
+    for name, angle in (("a40", 40), ("a90", 90)):
+        c = Condition(name, Path("."), {"bead.cone_angle_deg": angle})
+        c.summary = {k: (v, 0.02 * abs(v)) for k, v in truth.features(c, []).items()}
+        conds.append(c)
+    res = W.run(conds, EF.select(FORMULA_EFFECTS), TieModel(), progress=lambda m: None, max_effects=1)
+    assert res["verdict"] == "ambiguous" and res["named_effects"] == [], (res["reason"], res["ranking"])
+    tied = {t["name"]: t for t in res["tied_effects"]}
+    assert set(tied) == {"bead_modulus", "edge_radius"}, res["tied_effects"]
+    assert tied["edge_radius"]["value"] == pytest.approx(0.8, abs=0.1)
+    # the modulus that acts as Rp = 0.8 mm on a model whose own Rp is the default (0.05 mm): x equal
+    rp0 = C.get(C.load(None, []), "bead.edge_radius_mm")
+    e_alike = 0.571 * math.exp(-0.6 * (0.8 - 0.5) + 0.6 * (rp0 - 0.5))
+    assert math.log(tied["bead_modulus"]["value"] / e_alike) == pytest.approx(0, abs=0.1)
+    for t in tied.values():
+        assert t["interval"][0] <= t["value"] <= t["interval"][1]
+    assert "explain the data alike" in res["reason"]
+    # friction acts on its own: named as before
+    one = W.run(formula_conditions(["friction.bead_bead=0.25"]), EF.select(FORMULA_EFFECTS), FormulaModel(),
+                progress=lambda m: None)
+    assert one["verdict"] == "explained" and one["named_effects"] == ["bead_friction"]
+
+
 def test_forward_selection_names_no_pair_for_a_change_no_pair_makes():
     from discrepancy import workflow as W
     # the damping doubled at 90 deg only and the 40 deg stiffness down a fifth: no pair of the formulas' effects
