@@ -11,6 +11,13 @@ and the median common scale's sigma.  S is what a
 measurement of that condition would add to the chi^2 of the wrong model, on average (plus the number of
 features, which both carry alike).  The condition chosen is the one whose smallest S over the
 alternatives is largest: it separates the named model from every alternative.
+
+When the verdict is "ambiguous" (workflow.py: two or more effects explain the data alike), the question is
+another: which test tells the tied effects apart.  ``search_tied`` runs each tied effect at its own
+calibrated value in every candidate condition and takes, for each pair, the mean of the two ways of reading
+S (each prediction as if measured against the other); the condition chosen is the one whose smallest pair
+separation is largest.  Where none reaches UNSEEN_SEPARATION, it says that these effects cannot be told
+apart by the tests the model can run.
 """
 from __future__ import annotations
 
@@ -152,6 +159,50 @@ def search(conditions, model, measured: dict, fixed: list[str], listed: list, ef
             "predicted_runs": predicted, "searched": rows, "runs": len(points),
             "not_separated_by_any": unseen,
             "rule": "the largest smallest separation over the alternatives (expected chi^2 at the measured noise)"}
+
+
+def search_tied(conditions, model, measured: dict, fixed: list[str], tied: list, effects, n: int = DEFAULT_SEARCHED,
+                progress=print) -> dict | None:
+    """The test that tells the tied effects apart (module note); ``tied``: workflow's ``tied_effects`` rows
+    (each at its calibrated ``value``)."""
+    cands = candidates(conditions, n)
+    if len(tied) < 2 or not cands:
+        return None
+    by_name = {e.name: e for e in effects}
+    models = [(t["name"], fixed + by_name[t["name"]].overrides(t["value"])) for t in tied]
+    points = [(c, over) for _, over in models for c in cands]
+    progress(f"discrepancy: the test that separates {' and '.join(t['name'] for t in tied)}, {len(cands)} "
+             f"condition(s) x {len(models)} model(s): {len(points)} runs")
+    feats = iter(model.evaluate(points, "next test"))
+    pred = {name: {c.name: next(feats) for c in cands} for name, _ in models}
+    noise = relative_noise(measured)
+    pairs = [(a, b) for i, (a, _) in enumerate(models) for b, _ in models[i + 1:]]
+    rows = []
+    for c in cands:
+        sep = {}
+        for a, b in pairs:
+            fa, fb = pred[a][c.name], pred[b][c.name]
+            sep[f"{a} vs {b}"] = (None if fa is None or fb is None
+                                  else 0.5 * (separation(fa, fb, noise) + separation(fb, fa, noise)))
+        finite = [v for v in sep.values() if v is not None]
+        rows.append({"condition": c.name, "settings": c.settings, "separation": sep,
+                     "min_separation": min(finite) if len(finite) == len(pairs) else None})
+    ranked = [r for r in rows if r["min_separation"] is not None]
+    names = " and ".join(t["name"] for t in tied)
+    if not ranked or max(r["min_separation"] for r in ranked) < UNSEEN_SEPARATION:
+        return {"condition": None, "searched": rows, "runs": len(points), "tied": [t["name"] for t in tied],
+                "reason": f"{names} cannot be told apart by the tests the model can run: in every searched condition "
+                          f"({', '.join(c.name for c in cands)}) their predictions lie within an expected chi^2 of "
+                          f"{UNSEEN_SEPARATION:g} of each other"}
+    best = max(ranked, key=lambda r: r["min_separation"])
+    bc = next(c for c in cands if c.name == best["condition"])
+    return {"condition": best["condition"], "settings": best["settings"],
+            "conditions_toml": conditions_toml(best["settings"]), "expected_separation_chi2": best["separation"],
+            "tied": [t["name"] for t in tied], "alternatives": {t["name"]: {t["key"]: t["value"]} for t in tied},
+            "predicted_runs": {name: _folder(model, bc, over) for name, over in models}, "searched": rows,
+            "runs": len(points), "not_separated_by_any": [],
+            "rule": "the largest smallest separation between the tied effects, each at its calibrated value "
+                    "(expected chi^2 at the measured noise)"}
 
 
 def _folder(model, cond: Condition, overrides: list[str]) -> str | None:

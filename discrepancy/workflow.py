@@ -482,7 +482,12 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
     extra_runs += sum(len(p.get("check_runs", {})) * len(conditions) for p in parameters.values())
     result["not_excluded"] = listed
     n_next = NT.DEFAULT_SEARCHED if next_test_conditions is None else next_test_conditions
-    nxt = NT.search(conditions, model, measured, fixed, listed, effects, n_next, progress) if n_next > 0 else None
+    if n_next <= 0:
+        nxt = None
+    elif verdict == "ambiguous":      # the test that tells the tied effects apart, not one against the model as it is
+        nxt = NT.search_tied(conditions, model, measured, fixed, result["tied_effects"], effects, n_next, progress)
+    else:
+        nxt = NT.search(conditions, model, measured, fixed, listed, effects, n_next, progress)
     result["next_test"] = nxt
     extra_runs += nxt["runs"] if nxt else 0
     result["runs_beyond_the_first_stage"] = {"intervals, not_excluded and next_test": extra_runs,

@@ -371,12 +371,19 @@ def test_a_second_effect_is_added_by_forward_selection():
 
 class TieModel(FormulaModel):
     """The formulas with the bead modulus and the edge radius acting alike: every feature depends on them only
-    through ln(E / 0.571 GPa) - 0.6 (Rp - 0.5 mm), so that no test these formulas can run tells them apart."""
+    through ln(E / 0.571 GPa) - 0.6 (Rp - 0.5 mm), so that no test these formulas can run tells them apart;
+    with ``tensile_tells``, a tensile test sees the modulus alone."""
+
+    def __init__(self, base_overrides=(), tensile_tells=False):
+        super().__init__(base_overrides)
+        self.tensile_tells = tensile_tells
 
     def features(self, cond, overrides):
         cfg = self.config(cond, overrides)
         mu = C.get(cfg, "friction.bead_bead") - 0.15
         x = math.log(C.get(cfg, "bead.youngs_modulus_GPa") / 0.571) - 0.6 * (C.get(cfg, "bead.edge_radius_mm") - 0.5)
+        if C.get(cfg, "test.type") == "tensile" and self.tensile_tells:
+            x = math.log(C.get(cfg, "bead.youngs_modulus_GPa") / 0.571)      # pulled, the edges do not bear
         scale = 1.0 if cond.name == "a40" else 1.1
         return {"apparent_bending_modulus_MPa": 300 * scale * (1 + 0.5 * x), "loss_factor": 0.10 / scale + 0.6 * mu,
                 "peak_force_N": 5 * scale * (1 + 0.3 * x + 0.5 * mu), "residual_displacement_mm": 0.4 + 2 * mu - 0.3 * x,
@@ -406,10 +413,49 @@ def test_two_effects_that_act_alike_are_called_ambiguous_not_unexplained():
     for t in tied.values():
         assert t["interval"][0] <= t["value"] <= t["interval"][1]
     assert "explain the data alike" in res["reason"]
+    nxt = res["next_test"]
+    assert nxt["condition"] is None and "cannot be told apart by the tests the model can run" in nxt["reason"], nxt
     # friction acts on its own: named as before
     one = W.run(formula_conditions(["friction.bead_bead=0.25"]), EF.select(FORMULA_EFFECTS), FormulaModel(),
                 progress=lambda m: None)
     assert one["verdict"] == "explained" and one["named_effects"] == ["bead_friction"]
+
+
+def test_a_tie_is_broken_by_the_test_next_test_proposes_and_by_the_separation_it_promised():
+    """Issue 47: the tie of the modulus and the edge radius, where a tensile test sees the modulus alone.
+    next_test must propose a tensile test; its data, made from the same truth, name the edge radius; and the
+    chi^2 that the modulus (at its tied value) then loses against the edge radius on that test is the
+    separation next_test promised."""
+    from discrepancy import workflow as W
+    from discrepancy.features import chi2, compare
+    from discrepancy.measured import Condition
+    truth = TieModel(["bead.edge_radius_mm=0.8"], tensile_tells=True)
+
+    def measured_condition(name, settings):
+        c = Condition(name, Path("."), settings)
+        c.summary = {k: (v, 0.02 * abs(v)) for k, v in truth.features(c, []).items()}
+        return c
+
+    conds = [measured_condition("a40", {"bead.cone_angle_deg": 40}), measured_condition("a90", {"bead.cone_angle_deg": 90})]
+    model = TieModel(tensile_tells=True)
+    res = W.run(conds, EF.select(FORMULA_EFFECTS), model, progress=lambda m: None, max_effects=1)
+    assert res["verdict"] == "ambiguous", res["reason"]
+    nxt = res["next_test"]
+    assert nxt["condition"] is not None and nxt["settings"]["test.type"] == "tensile", nxt
+    (pair, promised), = nxt["expected_separation_chi2"].items()
+    assert promised > 2 * W.MARGIN_RUNNER, nxt
+    new = measured_condition(nxt["condition"], nxt["settings"])
+    # what each tied effect, at its tied value, predicts of the new test, read against its data
+    from discrepancy.features import measured_features
+    tied = {t["name"]: t for t in res["tied_effects"]}
+    by = {e.name: e for e in EF.select(FORMULA_EFFECTS)}
+    meas = W._with_model_scatter([new], model, {new.name: measured_features([], new.summary, model.config(new))})[0][new.name]
+    got = {name: chi2({"n": compare(meas, model.features(new, by[name].overrides(t["value"])))})[0]
+           for name, t in tied.items()}
+    realized = got["bead_modulus"] - got["edge_radius"]
+    assert realized == pytest.approx(promised, rel=0.25), (realized, promised, got)
+    again = W.run(conds + [new], EF.select(FORMULA_EFFECTS), model, progress=lambda m: None, max_effects=1)
+    assert again["verdict"] == "explained" and again["named_effects"] == ["edge_radius"], again["reason"]
 
 
 def test_forward_selection_names_no_pair_for_a_change_no_pair_makes():
