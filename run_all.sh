@@ -82,7 +82,7 @@ if [[ -n "$full" ]]; then
   add "the tunability chart at default resolution ($runs/tunability, reports/tunability_default.md)" 3000 \
       "$PY studies/tunability.py --resolution default --skip-validation --runs $runs/tunability --docs reports/tunability_default.md --section reports/tunability_section.html"
 else
-  add "the tunability chart and the inverse design, from the stored fast chart (reports/tunability.md)" 40 \
+  add "the tunability chart and the inverse design, from the stored fast chart (reports/tunability.md)" 190 \
       "$PY studies/tunability.py --stored --docs reports/tunability.md --section reports/tunability_section.html"
 fi
 if [[ -n "$quick" && -n "$sweeps" ]]; then
