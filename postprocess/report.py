@@ -244,9 +244,12 @@ def discrepancy_section(study: Path, out: Path) -> str:
 def write_report(runs, out: Path, sections: list[Path] = (), discrepancy: Path | None = None,
                  axial: Path | None = None, string_laws: Path | None = None) -> Path:
     out.mkdir(parents=True, exist_ok=True)
-    figs = [f for f in (figure_loops(runs, out), figure_tension(runs, out)) if f]
+    # the loops, the tension traces and Table S2 are the bending test's: a vibration run's push and ring
+    # (issue 42) drew into the loops' panels and added empty Table S2 rows
+    bending = [r for r in runs if ((r["record"].get("config") or {}).get("test") or {}).get("type", "bending") == "bending"]
+    figs = [f for f in (figure_loops(bending, out), figure_tension(bending, out)) if f]
     figs += [f for f in (figure_energy(r, out) for r in runs) if f]
-    s2, summ = table_s2(runs), summary(runs)
+    s2, summ = table_s2(bending), summary(runs)
     write_csv(out / "summary.csv", summ)
     write_csv(out / "table_s2.csv", s2)
     parts = ["<!doctype html><meta charset='utf-8'><title>CCPJ-DEM report</title>",
