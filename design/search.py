@@ -132,6 +132,11 @@ def _check_figures(sur: Surrogate, targets: list[Target]) -> None:
                               f"{', '.join(sur.models)}")
 
 
+def _space_bounds(sur: Surrogate, target: Target) -> tuple[float, float]:
+    """A target's bounds in the interpolant's space (an infinite bound stays infinite)."""
+    return tuple(sur.to_space(target.figure, b) if math.isfinite(b) else b for b in target.bounds())
+
+
 def probabilities(sur: Surrogate, targets: list[Target], angle, tension):
     """P(every target met) at each design, and whether the mean meets every one."""
     pred = sur.predict_arrays(angle, tension)
@@ -139,7 +144,7 @@ def probabilities(sur: Surrogate, targets: list[Target], angle, tension):
     mean_meets = np.ones(len(angle), bool)
     for t in targets:
         mu, sd = pred[t.figure]
-        lo, hi = (sur.to_space(t.figure, b) if math.isfinite(b) else b for b in t.bounds())
+        lo, hi = _space_bounds(sur, t)
         sd = np.maximum(sd, 1e-12)
         p *= norm.cdf((hi - mu) / sd) - norm.cdf((lo - mu) / sd)
         mean_meets &= (mu >= lo) & (mu <= hi)
@@ -183,7 +188,7 @@ def nearest(sur: Surrogate, targets: list[Target], fixed: dict[str, float]) -> t
     cost = np.zeros(len(a))
     for tg in targets:
         mu, _ = pred[tg.figure]
-        lo, hi = (sur.to_space(tg.figure, b) if math.isfinite(b) else b for b in tg.bounds())
+        lo, hi = _space_bounds(sur, tg)
         scale = max(float(np.std(mu)), 1e-9)
         short = np.where(mu < lo, lo - mu, np.where(mu > hi, mu - hi, 0.0))
         cost += (short / scale) ** 2

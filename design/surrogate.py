@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from sweep.chart import ANGLE, FIGURES, START, TENSION, chart_frame, ok_rows
+from sweep.chart import ANGLE, FIGURES, TENSION, chart_frame, ok_rows
 
 Z_INTERVAL = 1.96          # the stated interval: mean +/- 1.96 sigma, 95 % for a normal error
 ANGLE_SCALE_DEG = 60.0     # the inputs: angle / 60 deg (the chart spans 30-90 deg) and ln(T / 1 N)
@@ -118,11 +118,7 @@ class Surrogate:
                 z.append((y[i] - mu[0]) / max(sd[0], 1e-12))
         return gp, max(1.0, float(np.sqrt(np.mean(np.square(z)))))
 
-    def figures(self) -> list[str]:
-        return list(self.models)
-
     def predict(self, angle_deg, tension_N) -> dict[str, list[Prediction]]:
-        x = _features(angle_deg, tension_N)
         out = {}
         for name, (mu, sd) in self.predict_arrays(angle_deg, tension_N).items():
             out[name] = [self._prediction(name, m, s) for m, s in zip(mu, sd)]
@@ -225,4 +221,4 @@ class Domain:
         return ", ".join(f"{a:g} deg: {lo:g}-{hi:g} N" for a, lo, hi in zip(self.angles, self.t_low, self.t_high))
 
 
-__all__ = ["Surrogate", "Domain", "Prediction", "Z_INTERVAL", "START"]
+__all__ = ["Surrogate", "Domain", "Prediction", "Z_INTERVAL"]

@@ -144,7 +144,7 @@ def validate(chart: pd.DataFrame, meta: dict, runs: Path, workers: int) -> pd.Da
     return pd.DataFrame(rows)
 
 
-def worked(chart_path: Path, runs: Path) -> tuple[str, dict]:
+def worked(chart_path: Path, runs: Path) -> str:
     targets, fixes = WORKED
     cmd = [PY, "-m", "design", "--chart", str(chart_path), "--out", str(runs / "worked")]
     for t in targets:
@@ -153,9 +153,7 @@ def worked(chart_path: Path, runs: Path) -> tuple[str, dict]:
         cmd += ["--fix", f]
     res = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
     shown = "python3 -m design " + " ".join(f"--target {t}" for t in targets) + "".join(f" --fix {f}" for f in fixes)
-    text = f"$ {shown}\n{res.stdout}{res.stderr}"
-    rec = json.loads((runs / "worked" / "design.json").read_text()) if res.returncode == 0 else {}
-    return text.replace(str(ROOT) + "/", ""), rec
+    return f"$ {shown}\n{res.stdout}{res.stderr}".replace(str(ROOT) + "/", "")
 
 
 # ------------------------------------------------------------------ figures
@@ -416,7 +414,7 @@ def main(argv=None) -> int:
     if not args.skip_validation and not args.stored:
         val = validate(chart, meta, args.runs / f"validation_{args.resolution}", args.workers)
         write_csv(val_path, val)
-        worked_text, _ = worked(chart_path, args.runs)
+        worked_text = worked(chart_path, args.runs)
         write_text(STORE / f"worked_{args.resolution}.txt", worked_text)
     elif val_path.is_file():
         val = pd.read_csv(val_path)

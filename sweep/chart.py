@@ -39,11 +39,12 @@ FIGURES = {
     "residual_mm": ("residual_displacement_mm", "residual travel (mm)", False),
 }
 
-# the softest state a ratio starts from: (name, start, rule); see stiffness_ratios
+# the softest state a ratio starts from: (name, start, its tension or None for the softest of that start);
+# "seated, 10 N" is the quick job's comparison until issue 44; see stiffness_ratios
 LOWEST_STATES = (
-    ("seated, 10 N", "ideal", "the seated beam at 10 N (the quick job's comparison until issue 44)"),
-    ("seated, softest held", "ideal", "the softest seated beam that holds its shape"),
-    ("deployed, softest", "deployed", "the softest beam deployed from a slack cord (test.start = deployed)"),
+    ("seated, 10 N", "ideal", 10.0),
+    ("seated, softest held", "ideal", None),
+    ("deployed, softest", "deployed", None),
 )
 
 
@@ -91,10 +92,10 @@ def stiffness_ratios(df: pd.DataFrame, column: str = E) -> list[Ratio]:
         if seated.empty:
             continue
         hi = seated.loc[seated[column].idxmax()]
-        for name, start, _ in LOWEST_STATES:
+        for name, start, tension in LOWEST_STATES:
             pool = at[at[START] == start]
-            if name == "seated, 10 N":
-                pool = pool[np.isclose(pool[TENSION], 10.0)]
+            if tension is not None:
+                pool = pool[np.isclose(pool[TENSION], tension)]
             if pool.empty:
                 continue
             lo = pool.loc[pool[column].idxmin()]
