@@ -107,6 +107,9 @@ def main(argv=None) -> int:
                + C.to_toml(model_cfg))
     write_json(args.out / "discrepancy.json", result)
     write_report(result, conditions, model, args.out)
+    for row in result["cost"]["stages"]:
+        print_flush(f"discrepancy: {row['stage']}: {row['wall_s']:.0f} s, {row['runs']} runs, "
+                    f"{row['from_cache']} read from the cache")
     extra_runs = result["runs_beyond_the_first_stage"]
     print_flush(f"discrepancy: intervals, not_excluded and next_test cost {extra_runs['intervals, not_excluded and next_test']} "
                 f"runs beyond the first stage's {extra_runs['first_stage']}")

@@ -19,6 +19,9 @@ class Model:
         self.client, self.cache, self.base = client, Path(cache), base_config
         self.extra, self.progress = list(extra), progress
         self.runs: dict[str, str] = {}           # config hash -> folder, every run used
+        # what the runs cost (workflow.run's stages read the change): simulations run, and runs read back from
+        # the cache (a run of an earlier case, or of this one's earlier stage), and the runs' own wall time
+        self.cost = {"runs": 0, "from_cache": 0, "run_wall_s": 0.0}
 
     def overrides(self, cond: Condition, effect_overrides: list[str] = ()) -> list[str]:
         over = cond.overrides()
@@ -44,6 +47,12 @@ class Model:
         unique = {j.case.name: j for j in jobs}
         results = run_jobs(list(unique.values()), self.client, progress=self.progress)
         by_hash = dict(zip(unique, results))
+        for res in results:
+            if res.get("skipped") or res.get("reused_from"):
+                self.cost["from_cache"] += 1
+            else:
+                self.cost["runs"] += 1
+                self.cost["run_wall_s"] += float(res.get("wall_time_s", 0.0) or 0.0)
         out = []
         for (cond, _), job, cfg in zip(points, jobs, cfgs):
             res = by_hash[job.case.name]

@@ -182,35 +182,46 @@ def check_interval(effect, iv: dict, conditions, model, measured, fixed: list[st
 NOT_EXCLUDED_REACH = 0.1   # of an effect's span (its scale): how far from its off value an unrejected value must lie
 
 
+def superposed_chi2(effect, evaluated: list, base: dict, reference: dict, measured: dict):
+    """The chi^2 of the ``reference`` model ({condition: {feature: value}}) with the candidate added along its key,
+    read from its runs on the model as it stands (``base``: {condition: features}) without new runs: each
+    feature moved by what the candidate moves it there (superposition, a first-order reading).  Returns (values,
+    chi^2) at the DENSE points, or None when the runs share no feature with the reference."""
+    table = _prediction_table(effect, evaluated, measured)
+    if table is None:
+        return None
+    keys, pred, sig, w = table
+    keep = [j for j, (c, f) in enumerate(keys) if f in reference.get(c, {}) and base.get(c) and f in base[c]]
+    if not keep:
+        return None
+    ref = np.array([reference[keys[j][0]][keys[j][1]] for j in keep])
+    f0 = np.array([base[keys[j][0]][keys[j][1]] for j in keep])
+    m = np.array([measured[keys[j][0]][keys[j][1]][0] for j in keep])
+    moved = ref[:, None] + (pred[keep, :DENSE] - f0[:, None])
+    sigma = np.array([total_sigma(measured[keys[j][0]][keys[j][1]], row) for j, row in zip(keep, moved)])
+    total = keyed_chi2([keys[j] for j in keep], (moved - m[:, None]) / sigma, w[keep], sigma, measured)
+    return _dense_values(effect), total
+
+
 def not_excluded(effects, evaluated: dict, base: dict, reference: dict, measured: dict, offs: dict,
                  level: float = 1 - ALPHA, null: dict | None = None) -> list[dict]:
     """The effects the data cannot rule out on top of the named model (``reference``: {condition:
     {feature: model value}}, the model as it stands when nothing is named).
 
     Each candidate's first-stage runs say how it moves every feature from the model as it stands
-    (``base``); added to the reference, that change (superposition: no new runs) gives the chi^2 of the
+    (``base``); added to the reference, that change (``superposed_chi2``: no new runs) gives the chi^2 of the
     reference with the candidate at each value along its key.  The values within chi^2_1(level) of the
     least of those (``rejection_delta``) are the ones the data cannot reject; a candidate is listed when they reach at least
     NOT_EXCLUDED_REACH of its span away from its off value.  Superposition is a first-order reading: each
     listed range gets a run at its far end (see ``check_not_excluded``)."""
     out = []
     for e in effects:
-        table = _prediction_table(e, evaluated[e.name], measured)
-        if table is None:
+        prof = superposed_chi2(e, evaluated[e.name], base, reference, measured)
+        if prof is None:
             continue
+        v, total = prof
         delta = rejection_delta(null, e.name, level)
-        keys, pred, sig, w = table
-        keep = [j for j, (c, f) in enumerate(keys) if f in reference.get(c, {}) and base.get(c) and f in base[c]]
-        if not keep:
-            continue
-        ref = np.array([reference[keys[j][0]][keys[j][1]] for j in keep])
-        f0 = np.array([base[keys[j][0]][keys[j][1]] for j in keep])
-        m = np.array([measured[keys[j][0]][keys[j][1]][0] for j in keep])
-        moved = ref[:, None] + (pred[keep, :DENSE] - f0[:, None])
-        sigma = np.array([total_sigma(measured[keys[j][0]][keys[j][1]], row) for j, row in zip(keep, moved)])
-        total = keyed_chi2([keys[j] for j in keep], (moved - m[:, None]) / sigma, w[keep], sigma, measured)
         lo, hi = e.bounds
-        v = _dense_values(e)
         ok = total <= total.min() + delta
         span = _u(e, hi) - _u(e, lo)
         reach = np.abs(np.array([_u(e, x) for x in v]) - _u(e, offs[e.name])) / span

@@ -41,9 +41,12 @@ interval and the effects not ruled out are read in profile.py.
    candidates: each one's chi^2 sums every feature of every condition.
 4. A second effect, by forward selection (``max_effects`` 2, the default):
    when the best single effect beats "no effect" by MARGIN_NONE but leaves
-   a significant gap, every other candidate is calibrated as in 2 on top of
-   it at its calibrated value and ranked with k = 2 against the first alone
-   (k = 1).  The second is named by the same rule: it beats the first alone
+   a significant gap, every other candidate is read on top of it at its
+   calibrated value by superposition of its first-stage runs (no runs, as
+   not_excluded reads them); the SECOND_SCREEN_TOP best, and any read within
+   MARGIN_RUNNER of the best calibrated, are calibrated as in 2 from their
+   read least, the rest keep the read chi^2; ranked with k = 2 against the
+   first alone (k = 1).  The second is named by the same rule: it beats the first alone
    by MARGIN_NONE and its own runner-up by MARGIN_RUNNER, and the gap with
    both is no longer significant.  A first that did not beat its runner-up
    by MARGIN_RUNNER may still be half of a pair; the second must then be
@@ -56,6 +59,7 @@ interval and the effects not ruled out are read in profile.py.
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 from scipy import stats
@@ -64,8 +68,8 @@ from ccpj.cli import SimulationError
 from discrepancy import null as NULL
 from discrepancy.features import FEATURES, chi2, compare, gap_norm, measured_features, total_sigma
 from discrepancy.profile import (ALPHA, _candidate_null, _chi2_of, _prediction_table, _ran, _u, check_interval,
-                                 check_not_excluded, interval, keyed_chi2, not_excluded, surrogate_best,
-                                 surrogate_chi2)
+                                 check_not_excluded, interval, keyed_chi2, not_excluded, superposed_chi2,
+                                 surrogate_best, surrogate_chi2)
 
 GRID_POINTS = 3
 REFINE = 3             # verifying runs at the surrogate's minimum, each one refitting the surrogate
@@ -208,14 +212,17 @@ def _toward_feasible(effect, evaluated: list) -> list[float]:
 
 def runs_needed(n_conditions: int, n_effects: int, grid_points: int, max_effects: int = 1) -> int:
     """Model runs planned: the model as it stands and its scatter run, every candidate's grid and the leaders' verifying runs;
-    with a second effect, the same again for the other candidates on top of the first, and the first's
+    with a second effect, the screened others' runs on top of the first (``_second_effect``), and the first's
     calibration again with the second in place."""
     def stage(k: int) -> int:
         return grid_points * k + REFINE * min(REFINE_TOP, k)
     one = n_conditions * (2 + stage(n_effects))      # + the model's scatter run (discrepancy/null.py)
     if max_effects < 2 or n_effects < 2:
         return one
-    return one + n_conditions * (stage(n_effects - 1) + 1 + stage(1))
+    # the second stage runs SECOND_SCREEN_TOP others from one start each (more when the superposition puts
+    # another within the runner-up margin), then the first again from its value with the second in place
+    top = min(SECOND_SCREEN_TOP, n_effects - 1)
+    return one + n_conditions * (1 + top + REFINE * min(REFINE_TOP, top) + 2 + REFINE)
 
 
 def _with_model_scatter(conditions, model, measured: dict) -> tuple[dict, int]:
@@ -236,8 +243,10 @@ def _with_model_scatter(conditions, model, measured: dict) -> tuple[dict, int]:
 
 
 def _calibrate(conditions, effects, model, measured: dict, fixed: list[str], grid_points: int,
-               label: str, null_chi2: np.ndarray | None = None) -> tuple[list, list, dict]:
-    """Calibrate every candidate on top of the ``fixed`` overrides (none, or a first effect at its value).
+               label: str, null_chi2: np.ndarray | None = None, grids: dict | None = None) -> tuple[list, list, dict]:
+    """Calibrate every candidate on top of the ``fixed`` overrides (none, or a first effect at its value);
+    ``grids``: {name: values} to start from in place of each effect's grid of ``grid_points`` (a second stage
+    starts where the superposition puts each candidate's least chi^2).
 
     Returns the features of the model with ``fixed`` alone per condition (None where a run failed),
     a ranking row per candidate (its chi^2; the caller adds the BIC), {name: (effect, value, gaps)}
@@ -247,7 +256,8 @@ def _calibrate(conditions, effects, model, measured: dict, fixed: list[str], gri
     # A grid point at the effect's off value is that model, which runs anyway (string_hysteresis at 0:
     # a configuration of another hash, the same model bit for bit)
     offs = {e.name: e.off_value(model.config(conditions[0])) for e in effects}
-    grids = {e.name: [v for v in e.grid(grid_points) if abs(v - offs[e.name]) > 1e-12] for e in effects}
+    grids = {e.name: [v for v in (grids or {}).get(e.name, e.grid(grid_points)) if abs(v - offs[e.name]) > 1e-12]
+             for e in effects}
     points = [(c, fixed + e.overrides(v)) for e in effects for v in grids[e.name] for c in conditions]
     every = model.evaluate([(c, list(fixed)) for c in conditions] + points, label)
     base, feats = every[:len(conditions)], iter(every[len(conditions):])
@@ -354,6 +364,29 @@ def _tied(ranking: list, leader: dict, candidates: dict, evaluated: dict, measur
     return out if len(out) >= 2 else []
 
 
+class StageCost:
+    """Wall time and model runs by stage of one case (issue 47: every case reports them).  ``mark(stage)``
+    closes the stage that ran since the last mark: its wall time, the simulations it ran and the runs it read
+    back from the cache (Model.cost; a model without it, the tests' formulas, counts none)."""
+
+    def __init__(self, model):
+        self.model, self.rows, self.t0 = model, [], time.time()
+        self._t, self._c = self.t0, self._counts()
+
+    def _counts(self) -> dict:
+        return dict(getattr(self.model, "cost", {"runs": 0, "from_cache": 0, "run_wall_s": 0.0}))
+
+    def mark(self, stage: str) -> None:
+        now, c = time.time(), self._counts()
+        self.rows.append({"stage": stage, "wall_s": round(now - self._t, 2),
+                          **{k: (round(c[k] - self._c[k], 2) if k == "run_wall_s" else c[k] - self._c[k]) for k in c}})
+        self._t, self._c = now, c
+
+    def table(self) -> dict:
+        total = {k: sum(r[k] for r in self.rows) for k in ("runs", "from_cache", "run_wall_s")}
+        return {"stages": self.rows, "wall_s": round(time.time() - self.t0, 2), **total}
+
+
 def _parameter(effect, value) -> dict:
     return {effect.key: {"value": value, "unit": effect.unit, "effect": effect.name, "bounds": list(effect.bounds)}}
 
@@ -365,13 +398,16 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
     ``next_test_conditions``: how many conditions the next-test search runs (discrepancy/next_test.py;
     None: its default, 0: no search)."""
     from discrepancy import next_test as NT
+    cost = StageCost(model)
     measured = {c.name: measured_features(c.curves, c.summary, model.config(c)) for c in conditions}
     measured, scatter_runs = _with_model_scatter(conditions, model, measured)
+    cost.mark("the model as it stands and its scatter")
     progress(f"discrepancy: {len(conditions)} condition(s), {len(effects)} candidate(s), "
              f"{runs_needed(len(conditions), len(effects), grid_points, max_effects)} model runs planned "
              f"(and up to {2 * FEASIBLE_HALVINGS} more a candidate and condition where grid values fail)")
     base, ranking1, candidates, evaluated = _calibrate(conditions, effects, model, measured, [], grid_points,
                                                        "baseline+calibration")
+    cost.mark("first stage: every candidate calibrated")
     # (the model without any effect ran for every condition: _with_model_scatter stops where it did not)
     gaps_before = {c.name: compare(measured[c.name], f) for c, f in zip(conditions, base)}
     base_by_cond = {c.name: f for c, f in zip(conditions, base)}
@@ -460,7 +496,7 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
                     progress(f"discrepancy: {first.name} = {value:.4g} leaves a significant gap (p = {p_after:.3g}): "
                              f"a second effect on top of it, {len(others)} candidate(s)")
                     second = _second_effect(conditions, others, model, measured, first, value, best_r,
-                                            grid_points, n, runner_name, null)
+                                            grid_points, n, runner_name, null, evaluated, base_by_cond, gaps1)
                     result["second_stage"] = second["stage"]
                     reason += "; " + second["reason"]
                     if second["named"] is not None:
@@ -471,6 +507,7 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
                             parameters[key].update(iv)
                         reason = (f"{first.name} beats no effect by {d_none:.3g} and the runner-up by {d_runner:.3g} "
                                   f"(BIC) but leaves a significant gap (p = {p_after:.3g}); " + second["reason"])
+    cost.mark("the verdict: a second effect, the named values' interval checks")
     # what the data cannot rule out on top of what was named (or of the model as it stands)
     reference = {cn: {f: g["model"] for f, g in per.items()} for cn, per in gaps_after.items()}
     offs = {e.name: e.off_value(model.config(conditions[0])) for e in effects}
@@ -481,6 +518,7 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
     extra_runs = check_not_excluded(listed, effects, conditions, model, measured, fixed)
     extra_runs += sum(len(p.get("check_runs", {})) * len(conditions) for p in parameters.values())
     result["not_excluded"] = listed
+    cost.mark("not excluded, checked")
     n_next = NT.DEFAULT_SEARCHED if next_test_conditions is None else next_test_conditions
     if n_next <= 0:
         nxt = None
@@ -489,6 +527,8 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
     else:
         nxt = NT.search(conditions, model, measured, fixed, listed, effects, n_next, progress)
     result["next_test"] = nxt
+    cost.mark("the next test")
+    result["cost"] = cost.table()
     extra_runs += nxt["runs"] if nxt else 0
     result["runs_beyond_the_first_stage"] = {"intervals, not_excluded and next_test": extra_runs,
                                              "first_stage": sum(r.get("runs", 0) for r in ranking1) + len(conditions)
@@ -502,15 +542,73 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
     return result
 
 
+SECOND_SCREEN_TOP = 2   # second-stage candidates calibrated by runs; the others keep the superposition's chi^2
+
+
+def _second_starts(others, evaluated: dict, base: dict, first_gaps: dict, measured: dict, offs: dict) -> list:
+    """Every other candidate on top of the first, read without runs: its first-stage runs added to the first at
+    its value (``superposed_chi2``, as not_excluded reads them).  [(chi^2 least, effect, value there)], best
+    first.  A least at the effect's off value starts from the grid point nearest to it instead (a start at the
+    off value would be the first alone again)."""
+    reference = {cn: {f: g["model"] for f, g in per.items()} for cn, per in first_gaps.items()}
+    out = []
+    for e in others:
+        prof = superposed_chi2(e, evaluated[e.name], base, reference, measured)
+        if prof is None:
+            continue
+        v, total = prof
+        j = int(np.argmin(total))
+        start = float(f"{v[j]:.4g}")
+        if abs(_u(e, start) - _u(e, offs[e.name])) < 1e-9:
+            start = min((x for x in e.grid(GRID_POINTS) if abs(x - offs[e.name]) > 1e-12),
+                        key=lambda x: abs(_u(e, x) - _u(e, offs[e.name])))
+        out.append((float(total[j]), e, start))
+    return sorted(out, key=lambda t: t[0])
+
+
 def _second_effect(conditions, others, model, measured, first, value, first_row, grid_points, n,
-                   must_be: str | None = None, null: dict | None = None) -> dict:
-    """Forward selection, one step: every other candidate calibrated on top of the first at its value,
-    ranked with k = 2 against the first alone (k = 1), and named by the same rule: it must beat the
-    first alone by MARGIN_NONE and the runner-up by MARGIN_RUNNER, and leave no significant gap;
-    when the first did not beat its own runner-up, the second must be that runner-up (``must_be``)."""
+                   must_be: str | None = None, null: dict | None = None, evaluated: dict | None = None,
+                   base: dict | None = None, first_gaps: dict | None = None) -> dict:
+    """Forward selection, one step: the other candidates on top of the first at its value, ranked with k = 2
+    against the first alone (k = 1), and named by the same rule: it must beat the first alone by MARGIN_NONE
+    and the runner-up by MARGIN_RUNNER, and leave no significant gap; when the first did not beat its own
+    runner-up, the second must be that runner-up (``must_be``).
+
+    Which others are run (issue 47: a full-beam case in 15 min): every other candidate is first read on top of
+    the first by superposition of its first-stage runs (``_second_starts``, no runs; ``evaluated``, ``base``
+    and ``first_gaps`` are the first stage's).  The SECOND_SCREEN_TOP best, ``must_be`` and any whose read
+    chi^2 lies within MARGIN_RUNNER of the best calibrated one are calibrated by runs, each starting at its
+    read least and refined as in the first stage; the rest are ranked by the superposition's chi^2, marked so.
+    Without the first stage's runs every other is calibrated on its grid."""
     null_chi2 = null["refit"].get(first.name) if null else None
-    _, rows, cand2, evaluated2 = _calibrate(conditions, others, model, measured, first.overrides(value), grid_points,
-                                            "second effect+calibration", null_chi2)
+    offs = {e.name: e.off_value(model.config(conditions[0])) for e in others}
+    starts = _second_starts(others, evaluated, base, first_gaps, measured, offs) if evaluated is not None else []
+    by_name = {e.name: (s, v) for s, e, v in starts}
+    rows, cand2, evaluated2, ran = [], {}, {}, set()
+
+    def calibrate(batch):
+        grids = {e.name: [by_name[e.name][1]] for e in batch if e.name in by_name}
+        _, r, c, ev = _calibrate(conditions, batch, model, measured, first.overrides(value), grid_points,
+                                 "second effect+calibration", null_chi2, grids=grids or None)
+        rows.extend(r)
+        cand2.update(c)
+        evaluated2.update(ev)
+        ran.update(e.name for e in batch)
+
+    if not starts:
+        calibrate(list(others))
+    else:
+        calibrate([e for _, e, _ in starts[:SECOND_SCREEN_TOP]]
+                  + [e for _, e, _ in starts[SECOND_SCREEN_TOP:] if e.name == must_be])
+        while True:     # a candidate read within the runner-up margin of the best calibrated one is run too
+            best = min((r["chi2"] for r in rows), default=float("inf"))
+            near = [e for s, e, _ in starts if e.name not in ran and s < best + MARGIN_RUNNER]
+            if not near:
+                break
+            calibrate(near)
+        rows += [{"name": e.name, "parameters": {e.key: {"value": v, "unit": e.unit}}, "chi2": s,
+                  "gap_norm": float("nan"), "runs": 0, "how": "superposition of its first-stage runs (not run)"}
+                 for s, e, v in starts if e.name not in ran]
     alone = f"{first.name} alone"
     ranking2 = _ranked([{**first_row, "name": alone, "k": 1}], rows, 2, n)
     best2, d_alone, d_runner2 = _lead(ranking2, alone)
@@ -531,7 +629,7 @@ def _second_effect(conditions, others, model, measured, first, value, first_row,
     # the first was calibrated without the second and took up some of its part: calibrated again with the
     # second in place (one pass of coordinate descent; margins can only grow, the pair's chi^2 only fall)
     _, _, refit, evaluated_refit = _calibrate(conditions, [first], model, measured, e2.overrides(v2), grid_points,
-                                              "refit first")
+                                              "refit first", grids={first.name: [value]})
     v1 = value
     if first.name in refit and chi2(refit[first.name][2])[0] < chi2(gaps2)[0]:
         _, v1, gaps2 = refit[first.name]

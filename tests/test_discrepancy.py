@@ -369,6 +369,43 @@ def test_a_second_effect_is_added_by_forward_selection():
     assert off["verdict"] == "unexplained" and off["named_effects"] == [] and "significant gap" in off["reason"]
 
 
+class CountingFormulaModel(FormulaModel):
+    """FormulaModel that counts the points each stage asks for (by the label it passes)."""
+    def __init__(self, base_overrides=()):
+        super().__init__(base_overrides)
+        self.asked = {}
+
+    def evaluate(self, points, label="model"):
+        self.asked[label] = self.asked.get(label, 0) + len(points)
+        return super().evaluate(points, label)
+
+
+def test_the_second_stage_runs_only_the_candidates_its_superposition_puts_in_reach(monkeypatch):
+    """Issue 47, item 1: the second stage reads every other candidate on top of the first by superposition of
+    its first-stage runs, and runs only those in reach.  With the whole library (four of its seven effects move
+    nothing in the formulas) it names the same pair at the same values as the full grid of every other
+    candidate does, with fewer runs."""
+    from discrepancy import workflow as W
+    hidden = ["friction.bead_bead=0.25", "bead.youngs_modulus_GPa=1.2"]
+
+    def second_stage_runs(model):
+        return sum(n for label, n in model.asked.items() if label.startswith(("second effect", "refit first")))
+    screened = CountingFormulaModel()
+    res = W.run(formula_conditions(hidden), EF.select(None), screened, progress=lambda m: None,
+                next_test_conditions=0)
+    monkeypatch.setattr(W, "_second_starts", lambda *a, **k: [])     # every other candidate on its grid
+    gridded = CountingFormulaModel()
+    grid = W.run(formula_conditions(hidden), EF.select(None), gridded, progress=lambda m: None,
+                 next_test_conditions=0)
+    assert sorted(res["named_effects"]) == sorted(grid["named_effects"]) == ["bead_friction", "bead_modulus"], \
+        (res["reason"], grid["reason"])
+    for key, span in (("friction.bead_bead", 0.3), ("bead.youngs_modulus_GPa", 2.25)):
+        assert res["parameters"][key]["value"] == pytest.approx(grid["parameters"][key]["value"], abs=0.05 * span)
+    read = [r for r in res["second_stage"]["ranking"] if r.get("how", "").startswith("superposition")]
+    assert len(read) >= 3, res["second_stage"]["ranking"]         # the effects the formulas ignore are not run
+    assert second_stage_runs(screened) < 0.6 * second_stage_runs(gridded), (screened.asked, gridded.asked)
+
+
 class TieModel(FormulaModel):
     """The formulas with the bead modulus and the edge radius acting alike: every feature depends on them only
     through ln(E / 0.571 GPa) - 0.6 (Rp - 0.5 mm), so that no test these formulas can run tells them apart;

@@ -1,0 +1,308 @@
+"""The discrepancy workflow on hidden-effect cases, cold and warm, with its cost by stage (issues 34 and 47).
+
+    /usr/bin/python3.11 benchmarks/workflow_cases.py [--beam full|reduced] [--only CASE ...] [--growth]
+        [--out runs/workflow_cases] [--docs]
+
+Measured sets made by the model itself (discrepancy/synthetic.py): bending at 40 and 90 deg, 50 N, fast
+resolution, 3 repeats a condition with a repeat's force scale of 3 % and a load cell's 0.01 N, seed 3.  The
+cases of issue 47, item 2, each with what the workflow must say, judged in code (``expect``):
+
+- ``friction_020``: the bead-bead friction 0.20 where the model says 0.15: named within 0.03;
+- ``edge_and_string``: an edge radius of 0.8 mm and a hysteretic string of loss factor 0.15 together: both named
+  once the next test is added (the loop), or the string shown as not excluded with a range that holds 0.15;
+- ``pretension_70``: the beams were pulled to 70 N where the conditions say 50 N: no effect of the library is a
+  pretension, so the verdict must not name one (nor call two alike);
+- ``model_noise``: the model itself with noise: nothing named, no significant discrepancy.
+
+Each case runs the whole workflow with every effect of the library (first stage, the second effect where the
+first leaves a gap, intervals, not_excluded, next_test) three ways: **cold** (its own empty cache: nothing run
+before), **warm** (again, on the cache the cold run filled) and, where a next test is proposed, **loop** (its
+condition made from the same hidden truth, added to the measured folder, the workflow again on the same cache).
+Every run of the workflow reports its wall time and runs by stage (discrepancy.json's ``cost``).  The hidden
+truth's own runs sit in a cache of their own (OUT/truth_cache), so that the cold runs find nothing.
+
+``--growth``: how the cost grows with the number of effects and of conditions: ``friction_020`` cold with 6
+effects (the library less ``initial_misalignment``) and with 4 conditions (20 N at both angles added); rows for
+8 and 12 effects are the planned runs (workflow.runs_needed) times the measured seconds a run (said so).
+``--docs`` writes docs/discrepancy_cases.md from what ran.  The budget (issue 47, item 1): a full-beam case cold
+in at most 15 min here.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from ccpj import config as C  # noqa: E402
+from ccpj.io import write_text  # noqa: E402
+
+PY = "/usr/bin/python3.11"
+REDUCED = ROOT / "tests" / "data" / "discrepancy_base.toml"
+CONDITIONS = [("a40", ["bead.cone_angle_deg=40", "test.pretension_N=50"]),
+              ("a90", ["bead.cone_angle_deg=90", "test.pretension_N=50"])]
+MORE_CONDITIONS = [("a40_20N", ["bead.cone_angle_deg=40", "test.pretension_N=20"]),
+                   ("a90_20N", ["bead.cone_angle_deg=90", "test.pretension_N=20"])]
+NOISE, REPEATS, SEED = 0.03, 3, 3
+BUDGET_S = 15 * 60           # issue 47, item 1: a full-beam case cold
+FEWER_EFFECTS_LEFT_OUT = "initial_misalignment"
+
+
+def _named(res: dict, key: str) -> float | None:
+    p = res["parameters"].get(key)
+    return p["value"] if p else None
+
+
+def _friction(res: dict, _loop: dict | None) -> tuple[bool, str]:
+    v = _named(res, "friction.bead_bead")
+    ok = res["verdict"] == "explained" and v is not None and abs(v - 0.20) <= 0.03
+    return ok, f"bead friction named within 0.03 of 0.20 (named {v if v is None else f'{v:.4g}'})"
+
+
+def _edge_and_string(res: dict, loop: dict | None) -> tuple[bool, str]:
+    final = loop or res
+    edge, loss = _named(final, "bead.edge_radius_mm"), _named(final, "string.loss_factor")
+    unexcl = next((x for x in final["not_excluded"] if x["name"] == "string_hysteresis"), None)
+    string_ok = (loss is not None and abs(loss - 0.15) <= 0.03) or \
+        (unexcl is not None and unexcl["range"][0] <= 0.15 <= unexcl["range"][1])
+    ok = edge is not None and abs(edge - 0.8) <= 0.1 and string_ok
+    said = [f"edge radius {edge:.4g} mm" if edge is not None else "edge radius not named",
+            f"string loss {loss:.4g}" if loss is not None else
+            (f"string loss not excluded over {unexcl['range'][0]:.4g}-{unexcl['range'][1]:.4g}" if unexcl
+             else "string loss neither named nor listed")]
+    return ok, ("after the loop: " if loop else "without a loop: ") + ", ".join(said) + \
+        " (edge within 0.1 mm of 0.8; the string's 0.15 named within 0.03 or inside its not-excluded range)"
+
+
+def _pretension(res: dict, _loop: dict | None) -> tuple[bool, str]:
+    ok = res["verdict"] == "unexplained" and not res["named_effects"]
+    return ok, f"not explained by any effect of the library (verdict {res['verdict']})"
+
+
+def _noise(res: dict, _loop: dict | None) -> tuple[bool, str]:
+    ok = res["verdict"] == "no significant discrepancy" and not res["named_effects"]
+    return ok, f"nothing named, no significant discrepancy (verdict {res['verdict']})"
+
+
+CASES = {
+    "friction_020": (["friction.bead_bead=0.2"], _friction),
+    "edge_and_string": (["bead.edge_radius_mm=0.8", "string.axial_law=hysteretic", "string.loss_factor=0.15"],
+                        _edge_and_string),
+    "pretension_70": (["test.pretension_N=70"], _pretension),
+    "model_noise": ([], _noise),
+}
+
+
+def base_config(out: Path, beam: str) -> Path:
+    if beam == "reduced":
+        return REDUCED
+    path = out / "full_fast.toml"
+    write_text(path, "# the default beam at fast resolution (benchmarks/workflow_cases.py)\n[numerics]\n"
+                     "resolution = \"fast\"\n")
+    return path
+
+
+def make(folder: Path, conditions: list, hidden: list[str], base: Path, cache: Path) -> None:
+    from discrepancy.synthetic import make as synthetic
+    synthetic(folder, conditions, hidden, base, repeats=REPEATS, noise=NOISE, seed=SEED, cache=cache)
+
+
+def workflow(measured: Path, out: Path, base: Path, cache: Path, effects: list[str] | None = None) -> dict:
+    """One run of the workflow (a process of its own, as a user runs it); its discrepancy.json, with the wall
+    time of the whole command added (``command_wall_s``: the Dask cluster's start included)."""
+    if not (out / "discrepancy.json").is_file():
+        out.mkdir(parents=True, exist_ok=True)
+        cmd = [PY, "-m", "discrepancy", "--measured", str(measured), "--out", str(out), "--config", str(base),
+               "--cache", str(cache)] + (["--effects", ",".join(effects)] if effects else [])
+        t0 = time.time()
+        with open(out / "workflow.log", "w") as fh:
+            r = subprocess.run(cmd, cwd=ROOT, stdout=fh, stderr=subprocess.STDOUT, text=True)
+        if r.returncode != 0:
+            raise SystemExit(f"workflow_cases: the workflow failed on {measured}; see {out / 'workflow.log'}")
+        res = json.loads((out / "discrepancy.json").read_text())
+        res["command_wall_s"] = time.time() - t0
+        (out / "command_wall_s.txt").write_text(f"{res['command_wall_s']:.1f}\n")
+        return res
+    res = json.loads((out / "discrepancy.json").read_text())
+    wall = out / "command_wall_s.txt"
+    res["command_wall_s"] = float(wall.read_text()) if wall.is_file() else float("nan")
+    return res
+
+
+def summary(res: dict) -> list[str]:
+    t = res["gap_test"]
+    lines = [f"verdict: **{res['verdict']}** ({res['reason']})",
+             f"gap tests: omnibus p = {t['omnibus_chi2_p']:.3g}, leading effect p = {t['leading_effect']['p_value']:.3g} "
+             f"(chi^2 drop {t['leading_effect']['lambda']:.3g}); chi^2 {res['ranking'][0]['chi2']:.3g} for the best "
+             f"single fit over {res['n_features']:.3g} features; gap norm {res['gap_norm_before']:.3g} -> "
+             f"{res['gap_norm_after']:.3g}"]
+    for key, p in res["parameters"].items():
+        iv = p.get("interval")
+        lines.append(f"named `{key}` = {p['value']:.4g}" + (f", interval {iv[0]:.4g}-{iv[1]:.4g}" if iv else ""))
+    for t in res.get("tied_effects", []):
+        iv = t.get("interval")
+        lines.append(f"tied: `{t['key']}` = {t['value']:.4g}" + (f", interval {iv[0]:.4g}-{iv[1]:.4g}" if iv else ""))
+    for x in res["not_excluded"]:
+        lines.append(f"not excluded: `{x['name']}` {x['range'][0]:.4g}-{x['range'][1]:.4g} {x['unit']} "
+                     f"(checked at {x['farthest']:.4g}: {'within' if x['check']['within'] else 'outside'})")
+    nxt = res.get("next_test")
+    if nxt and not nxt.get("condition"):
+        lines.append(f"next test: none ({nxt.get('reason', 'nothing to separate')})")
+    elif nxt:
+        seps = ", ".join(f"{k} {v:.3g}" for k, v in nxt["expected_separation_chi2"].items() if v is not None)
+        lines.append(f"next test: `{nxt['condition']}` (expected chi^2 separations: {seps})")
+    cost = res.get("cost")
+    if cost:
+        lines.append(f"cost: {cost['wall_s']:.0f} s of workflow ({res['command_wall_s']:.0f} s the whole command), "
+                     f"{cost['runs']} runs, {cost['from_cache']} read from the cache; by stage: "
+                     + "; ".join(f"{r['stage']} {r['wall_s']:.0f} s / {r['runs']} runs" for r in cost["stages"]))
+    return lines
+
+
+def loop_data(out: Path, measured: Path, nxt: dict, hidden: list[str], base: Path, truth: Path) -> Path:
+    """The measured folder with the next test's condition added, made from the same hidden truth (the lab
+    measures what it was told to, on the same beams)."""
+    looped = out / "measured_with_next"
+    if not (looped / nxt["condition"]).is_dir():
+        shutil.rmtree(looped, ignore_errors=True)
+        shutil.copytree(measured, looped)
+        over = [f"{k}={v}" for k, v in nxt["settings"].items()]
+        make(out / "next_only", [(nxt["condition"], over)], hidden, base, truth)
+        shutil.copytree(out / "next_only" / nxt["condition"], looped / nxt["condition"])
+    return looped
+
+
+def case(name: str, root: Path, base: Path, truth: Path, conditions=CONDITIONS, effects=None,
+         loop: bool = True, warm: bool = True) -> dict:
+    hidden, expect = CASES[name]
+    out = root / name
+    measured = out / "measured"
+    if not all((measured / c).is_dir() for c, _ in conditions):
+        shutil.rmtree(measured, ignore_errors=True)
+        make(measured, conditions, hidden, base, truth)
+    cache = out / "cache"
+    row = {"case": name, "hidden": hidden, "cold": workflow(measured, out / "cold", base, cache, effects)}
+    if warm:
+        row["warm"] = workflow(measured, out / "warm", base, cache, effects)
+    nxt = row["cold"].get("next_test")
+    if loop and nxt and nxt.get("condition"):
+        looped = loop_data(out, measured, nxt, hidden, base, truth)
+        row["loop"] = workflow(looped, out / "with_next", base, cache, effects)
+        row["next_condition"] = nxt["condition"]
+    row["held"], row["expectation"] = expect(row["cold"], row.get("loop"))
+    return row
+
+
+def cost_cells(res: dict) -> list[str]:
+    c = res["cost"]
+    return [f"{res['command_wall_s']:.0f}", f"{c['wall_s']:.0f}", str(c["runs"]), str(c["from_cache"]),
+            f"{c['run_wall_s'] / max(c['runs'], 1):.1f}"]
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--beam", choices=("full", "reduced"), default="full")
+    ap.add_argument("--only", action="append", choices=list(CASES))
+    ap.add_argument("--growth", action="store_true", help="friction_020 cold with 6 effects and with 4 conditions")
+    ap.add_argument("--out", type=Path, default=ROOT / "runs" / "workflow_cases")
+    ap.add_argument("--docs", action="store_true", help="write docs/discrepancy_cases.md")
+    args = ap.parse_args(argv)
+    from discrepancy import effects as EF
+    from discrepancy import workflow as W
+    root = args.out / args.beam
+    root.mkdir(parents=True, exist_ok=True)
+    base, truth = base_config(root, args.beam), root / "truth_cache"
+    rows = []
+    for name in args.only or list(CASES):
+        print(f"workflow_cases: {name} ({args.beam} beam)", flush=True)
+        row = case(name, root, base, truth)
+        rows.append(row)
+        for how in ("cold", "warm", "loop"):
+            if how in row:
+                print(f"  {how}:", *summary(row[how]), sep="\n    ", flush=True)
+        print(f"  expectation {'held' if row['held'] else 'NOT HELD'}: {row['expectation']}", flush=True)
+    growth = []
+    if args.growth:
+        fewer = [e for e in EF.LIBRARY if e != FEWER_EFFECTS_LEFT_OUT]
+        for label, conds, effects in ((f"{len(fewer)} effects, 2 conditions", CONDITIONS, fewer),
+                                      (f"{len(EF.LIBRARY)} effects, 4 conditions", CONDITIONS + MORE_CONDITIONS, None)):
+            sub = root / ("growth_" + label.replace(" ", "_").replace(",", ""))
+            print(f"workflow_cases: growth, friction_020 with {label}", flush=True)
+            g = case("friction_020", sub, base, truth, conds, effects, loop=False, warm=False)
+            growth.append((label, len(conds), len(effects or EF.LIBRARY), g["cold"]))
+            print(f"  cold:", *summary(g["cold"]), sep="\n    ", flush=True)
+    judged = all(r["held"] for r in rows)
+    cold = [r["cold"]["command_wall_s"] for r in rows]
+    if cold:
+        print(f"workflow_cases: cold cases {', '.join(f'{s / 60:.1f}' for s in cold)} min "
+              f"(budget {BUDGET_S / 60:.0f} min: {'met' if max(cold) <= BUDGET_S else 'NOT MET'}); "
+              f"expectations {'all held' if judged else 'NOT all held'}", flush=True)
+    if args.docs:
+        write_doc(args.beam, rows, growth, W, EF)
+    return 0 if judged else 1
+
+
+def write_doc(beam: str, rows: list, growth: list, W, EF) -> None:
+    n_eff = len(EF.LIBRARY)
+    doc = [f"# The discrepancy workflow on hidden-effect cases ({beam} beam)", "",
+           f"Written by `benchmarks/workflow_cases.py --beam {beam} --docs{' --growth' if growth else ''}` on "
+           f"{time.strftime('%Y-%m-%d')}: {'the default 11-bead beam, 20 mm' if beam == 'full' else 'the reduced beam of the tests'}, "
+           f"fast resolution, bending at 40 and 90 deg and 50 N, {REPEATS} repeats a condition with a "
+           f"{NOISE:.0%} force scale and a load cell's 0.01 N, seed {SEED}; every effect of the library "
+           f"({n_eff}: {', '.join(EF.LIBRARY)}); two workers on this machine's two cores.", "",
+           "**Cold**: the case's own empty cache. **Warm**: the same case again on the cache the cold run filled. "
+           "**Loop**: the next test's condition made from the same hidden truth and added, on the same cache. "
+           "The command's wall time includes the Dask cluster's start; the workflow's is what `discrepancy.json` "
+           "records (`cost`).", "",
+           "| case | hidden | what it must say | held | cold: command s | workflow s | runs | from cache | s a run | "
+           "warm: command s | runs | loop: command s | runs |", "| --- " * 13 + "|"]
+    for r in rows:
+        warm, loop = r.get("warm"), r.get("loop")
+        doc.append("| " + " | ".join([f"`{r['case']}`", ", ".join(r["hidden"]) or "nothing", r["expectation"],
+                                      "**held**" if r["held"] else "**not held**", *cost_cells(r["cold"]),
+                                      f"{warm['command_wall_s']:.0f}" if warm else "", str(warm["cost"]["runs"]) if warm else "",
+                                      f"{loop['command_wall_s']:.0f}" if loop else "", str(loop["cost"]["runs"]) if loop else ""]) + " |")
+    cold = [r["cold"]["command_wall_s"] for r in rows]
+    if cold and beam == "full":
+        doc += ["", f"The budget (issue 47, item 1): a full-beam case cold in at most {BUDGET_S / 60:.0f} min. Measured: "
+                    f"{', '.join(f'{s / 60:.1f}' for s in cold)} min: **{'met' if max(cold) <= BUDGET_S else 'not met'}**."]
+    for r in rows:
+        doc += ["", f"## `{r['case']}`: {', '.join(r['hidden']) or 'nothing'} hidden", "", "Cold:", ""]
+        doc += [f"- {line}" for line in summary(r["cold"])]
+        if "loop" in r:
+            doc += ["", f"With `{r['next_condition']}` made from the same hidden truth and added:", ""]
+            doc += [f"- {line}" for line in summary(r["loop"])]
+    if growth:
+        per_run = sum(g[3]["cost"]["run_wall_s"] for g in growth) / max(sum(g[3]["cost"]["runs"] for g in growth), 1)
+        doc += ["", "## How the cost grows", "",
+                "`friction_020` cold. Measured rows ran here; the rows marked *planned* are the runs "
+                "`workflow.runs_needed` plans for the first stage with a second effect (the intervals, not_excluded "
+                "and the next test add a few a condition), and a wall time of those runs at the measured "
+                f"{per_run:.1f} s a run on two workers: an estimate, not a measurement (the library holds {n_eff} effects).", "",
+                "| effects | conditions | how | wall s | runs | planned runs (first stage, two effects) |", "| --- " * 6 + "|"]
+        main_row = next((r for r in rows if r["case"] == "friction_020"), None)
+        measured_rows = [(len(EF.LIBRARY) - 1 if "6" in g[0] else n_eff, g[1], g[3]) for g in growth]
+        if main_row:
+            measured_rows.append((n_eff, 2, main_row["cold"]))
+        for k, nc, res in sorted(measured_rows, key=lambda t: (t[1], t[0])):
+            doc.append(f"| {k} | {nc} | measured | {res['command_wall_s']:.0f} | {res['cost']['runs']} | "
+                       f"{W.runs_needed(nc, k, W.GRID_POINTS, 2)} |")
+        for k in (8, 12):
+            for nc in (2, 4):
+                planned = W.runs_needed(nc, k, W.GRID_POINTS, 2)
+                doc.append(f"| {k} | {nc} | *planned* | {planned * per_run / 2:.0f} | | {planned} |")
+    write_text(ROOT / "docs" / "discrepancy_cases.md", "\n".join(doc) + "\n")
+    print("wrote docs/discrepancy_cases.md", flush=True)
+
+
+if __name__ == "__main__":
+    try:
+        sys.exit(main())
+    except C.ConfigError as e:
+        sys.exit(f"workflow_cases: {e}")
