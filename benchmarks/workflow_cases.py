@@ -39,6 +39,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from ccpj import config as C  # noqa: E402
 from ccpj.io import write_text  # noqa: E402
@@ -52,6 +53,7 @@ MORE_CONDITIONS = [("a40_20N", ["bead.cone_angle_deg=40", "test.pretension_N=20"
 NOISE, REPEATS, SEED = 0.03, 3, 3
 BUDGET_S = 15 * 60           # issue 47, item 1: a full-beam case cold
 FEWER_EFFECTS_LEFT_OUT = "initial_misalignment"
+BASELINE = "70ec111"         # the workflow before issue 47's speed-ups (its full grid on the second stage, no merged batches)
 
 
 def _named(res: dict, key: str) -> float | None:
@@ -113,25 +115,36 @@ def make(folder: Path, conditions: list, hidden: list[str], base: Path, cache: P
     synthetic(folder, conditions, hidden, base, repeats=REPEATS, noise=NOISE, seed=SEED, cache=cache)
 
 
-def workflow(measured: Path, out: Path, base: Path, cache: Path, effects: list[str] | None = None) -> dict:
+def workflow(measured: Path, out: Path, base: Path, cache: Path, effects: list[str] | None = None,
+             code: Path = ROOT) -> dict:
     """One run of the workflow (a process of its own, as a user runs it); its discrepancy.json, with the wall
-    time of the whole command added (``command_wall_s``: the Dask cluster's start included)."""
+    time of the whole command added (``command_wall_s``: the Dask cluster's start included).  ``code``: the
+    project's tree whose workflow runs (a baseline commit's worktree)."""
     if not (out / "discrepancy.json").is_file():
         out.mkdir(parents=True, exist_ok=True)
         cmd = [PY, "-m", "discrepancy", "--measured", str(measured), "--out", str(out), "--config", str(base),
                "--cache", str(cache)] + (["--effects", ",".join(effects)] if effects else [])
         t0 = time.time()
         with open(out / "workflow.log", "w") as fh:
-            r = subprocess.run(cmd, cwd=ROOT, stdout=fh, stderr=subprocess.STDOUT, text=True)
+            r = subprocess.run(cmd, cwd=code, stdout=fh, stderr=subprocess.STDOUT, text=True)
         if r.returncode != 0:
             raise SystemExit(f"workflow_cases: the workflow failed on {measured}; see {out / 'workflow.log'}")
         res = json.loads((out / "discrepancy.json").read_text())
         res["command_wall_s"] = time.time() - t0
         (out / "command_wall_s.txt").write_text(f"{res['command_wall_s']:.1f}\n")
-        return res
+        return _fresh_runs(res, cache)
     res = json.loads((out / "discrepancy.json").read_text())
     wall = out / "command_wall_s.txt"
     res["command_wall_s"] = float(wall.read_text()) if wall.is_file() else float("nan")
+    return _fresh_runs(res, cache)
+
+
+def _fresh_runs(res: dict, cache: Path) -> dict:
+    """A baseline's workflow records no ``cost``: its runs are the folders of its own cache (cold: all it ran)."""
+    if "cost" not in res:
+        runs = sum(1 for d in cache.iterdir() if (d / "run.json").is_file()) if cache.is_dir() else 0
+        res["cost"] = {"wall_s": float("nan"), "runs": runs, "from_cache": float("nan"), "run_wall_s": float("nan"),
+                       "stages": []}
     return res
 
 
@@ -212,6 +225,10 @@ def main(argv=None) -> int:
     ap.add_argument("--growth", action="store_true", help="friction_020 cold with 6 effects and with 4 conditions")
     ap.add_argument("--out", type=Path, default=ROOT / "runs" / "workflow_cases")
     ap.add_argument("--docs", action="store_true", help="write docs/discrepancy_cases.md")
+    ap.add_argument("--baseline", metavar="REV", default=BASELINE,
+                    help=f"the commit whose workflow runs beside today's, cold, on --baseline-case (default {BASELINE}, "
+                         "before issue 47's speed-ups; 'none': no baseline)")
+    ap.add_argument("--baseline-case", action="append", choices=list(CASES), help="default: friction_020")
     args = ap.parse_args(argv)
     from discrepancy import effects as EF
     from discrepancy import workflow as W
@@ -237,6 +254,20 @@ def main(argv=None) -> int:
             g = case("friction_020", sub, base, truth, conds, effects, loop=False, warm=False)
             growth.append((label, len(conds), len(effects or EF.LIBRARY), g["cold"]))
             print(f"  cold:", *summary(g["cold"]), sep="\n    ", flush=True)
+    baseline = []
+    if args.baseline != "none":
+        from speed import worktree
+        tree = worktree(args.baseline, args.out)
+        for name in args.baseline_case or ["friction_020"]:
+            print(f"workflow_cases: {name} cold with the workflow of {args.baseline}", flush=True)
+            out = root / name
+            res = workflow(out / "measured", out / f"baseline_{args.baseline}", base, out / f"baseline_{args.baseline}_cache",
+                           code=tree)
+            today = next((r["cold"] for r in rows if r["case"] == name), None)
+            baseline.append((name, res, today))
+            print(f"  baseline {args.baseline}: {res['command_wall_s']:.0f} s, {res['cost']['runs']} runs, verdict "
+                  f"{res['verdict']}" + (f"; today's: {today['command_wall_s']:.0f} s, {today['cost']['runs']} runs, "
+                                         f"verdict {today['verdict']}" if today else ""), flush=True)
     judged = all(r["held"] for r in rows)
     cold = [r["cold"]["command_wall_s"] for r in rows]
     if cold:
@@ -244,11 +275,11 @@ def main(argv=None) -> int:
               f"(budget {BUDGET_S / 60:.0f} min: {'met' if max(cold) <= BUDGET_S else 'NOT MET'}); "
               f"expectations {'all held' if judged else 'NOT all held'}", flush=True)
     if args.docs:
-        write_doc(args.beam, rows, growth, W, EF)
+        write_doc(args.beam, rows, growth, baseline, args.baseline, W, EF)
     return 0 if judged else 1
 
 
-def write_doc(beam: str, rows: list, growth: list, W, EF) -> None:
+def write_doc(beam: str, rows: list, growth: list, baseline: list, rev: str, W, EF) -> None:
     n_eff = len(EF.LIBRARY)
     doc = [f"# The discrepancy workflow on hidden-effect cases ({beam} beam)", "",
            f"Written by `benchmarks/workflow_cases.py --beam {beam} --docs{' --growth' if growth else ''}` on "
@@ -272,31 +303,43 @@ def write_doc(beam: str, rows: list, growth: list, W, EF) -> None:
     if cold and beam == "full":
         doc += ["", f"The budget (issue 47, item 1): a full-beam case cold in at most {BUDGET_S / 60:.0f} min. Measured: "
                     f"{', '.join(f'{s / 60:.1f}' for s in cold)} min: **{'met' if max(cold) <= BUDGET_S else 'not met'}**."]
+    if baseline:
+        doc += ["", f"Side by side in the same run, cold on the same measured folder: the workflow of commit {rev} (before "
+                    "issue 47's speed-ups) and today's.", "",
+                "| case | code | command s | runs | verdict | named |", "| --- " * 6 + "|"]
+        for name, old, today in baseline:
+            for label, res in ((rev, old), ("today", today)):
+                if res is None:
+                    continue
+                named = ", ".join(f"{k} = {p['value']:.4g}" for k, p in res["parameters"].items()) or "nothing"
+                doc.append(f"| `{name}` | {label} | {res['command_wall_s']:.0f} | {res['cost']['runs']} | "
+                           f"{res['verdict']} | {named} |")
     for r in rows:
         doc += ["", f"## `{r['case']}`: {', '.join(r['hidden']) or 'nothing'} hidden", "", "Cold:", ""]
         doc += [f"- {line}" for line in summary(r["cold"])]
         if "loop" in r:
             doc += ["", f"With `{r['next_condition']}` made from the same hidden truth and added:", ""]
             doc += [f"- {line}" for line in summary(r["loop"])]
-    if growth:
-        per_run = sum(g[3]["cost"]["run_wall_s"] for g in growth) / max(sum(g[3]["cost"]["runs"] for g in growth), 1)
+    ref = next((r["cold"] for r in rows if r["case"] == "friction_020"), None)
+    if ref is not None:
+        planned_ref = W.runs_needed(len(CONDITIONS), n_eff, W.GRID_POINTS, 2)
         doc += ["", "## How the cost grows", "",
-                "`friction_020` cold. Measured rows ran here; the rows marked *planned* are the runs "
-                "`workflow.runs_needed` plans for the first stage with a second effect (the intervals, not_excluded "
-                "and the next test add a few a condition), and a wall time of those runs at the measured "
-                f"{per_run:.1f} s a run on two workers: an estimate, not a measurement (the library holds {n_eff} effects).", "",
-                "| effects | conditions | how | wall s | runs | planned runs (first stage, two effects) |", "| --- " * 6 + "|"]
-        main_row = next((r for r in rows if r["case"] == "friction_020"), None)
-        measured_rows = [(len(EF.LIBRARY) - 1 if "6" in g[0] else n_eff, g[1], g[3]) for g in growth]
-        if main_row:
-            measured_rows.append((n_eff, 2, main_row["cold"]))
+                f"Measured rows ran here, cold. The *planned* rows are `workflow.runs_needed` (the most the first stage and "
+                f"a second effect's stage plan; the checks and the next test add a few a condition) and a wall time "
+                f"scaled from `friction_020`'s measured cold one ({ref['command_wall_s']:.0f} s for {planned_ref} planned "
+                f"runs) by the planned runs: an estimate, not a measurement (the library holds {n_eff} effects).", "",
+                "| effects | conditions | how | command s | runs | planned runs |", "| --- " * 6 + "|"]
+        measured_rows = [(n_eff, len(CONDITIONS), ref)] + [(g[2], g[1], g[3]) for g in growth]
         for k, nc, res in sorted(measured_rows, key=lambda t: (t[1], t[0])):
             doc.append(f"| {k} | {nc} | measured | {res['command_wall_s']:.0f} | {res['cost']['runs']} | "
                        f"{W.runs_needed(nc, k, W.GRID_POINTS, 2)} |")
-        for k in (8, 12):
-            for nc in (2, 4):
+        done = {(k, nc) for k, nc, _ in measured_rows}
+        for nc in (2, 4):
+            for k in (6, 8, 12):
+                if (k, nc) in done:
+                    continue
                 planned = W.runs_needed(nc, k, W.GRID_POINTS, 2)
-                doc.append(f"| {k} | {nc} | *planned* | {planned * per_run / 2:.0f} | | {planned} |")
+                doc.append(f"| {k} | {nc} | *planned* | {ref['command_wall_s'] * planned / planned_ref:.0f} | | {planned} |")
     write_text(ROOT / "docs" / "discrepancy_cases.md", "\n".join(doc) + "\n")
     print("wrote docs/discrepancy_cases.md", flush=True)
 

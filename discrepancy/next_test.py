@@ -101,18 +101,33 @@ def separation(named: dict, alternative: dict, noise: dict) -> float:
     return chi2({"c": compare(readings, alternative)})[0]
 
 
+def search_points(conditions, fixed: list[str], listed: list, effects, n: int = DEFAULT_SEARCHED):
+    """The candidate conditions, the alternatives' overrides and the (condition, overrides) runs ``search``
+    reads: the named model and each alternative at the far end of its range, in every candidate condition."""
+    cands = candidates(conditions, n)
+    by_name = {e.name: e for e in effects}
+    alts = [(x["name"], fixed + by_name[x["name"]].overrides(x["farthest"])) for x in listed]
+    return cands, alts, [(c, list(fixed)) for c in cands] + [(c, over) for _, over in alts for c in cands]
+
+
+def tied_points(conditions, fixed: list[str], tied: list, effects, n: int = DEFAULT_SEARCHED):
+    """The candidate conditions, the tied effects' overrides and the runs ``search_tied`` reads: each tied effect
+    at its own calibrated value in every candidate condition."""
+    cands = candidates(conditions, n)
+    by_name = {e.name: e for e in effects}
+    models = [(t["name"], fixed + by_name[t["name"]].overrides(t["value"])) for t in tied]
+    return cands, models, [(c, over) for _, over in models for c in cands]
+
+
 def search(conditions, model, measured: dict, fixed: list[str], listed: list, effects, n: int = DEFAULT_SEARCHED,
            progress=print) -> dict | None:
     """The next test (module note), or None when nothing is left to separate.  ``fixed``: the named model's
     overrides; ``listed``: workflow.not_excluded's rows (each alternative at its ``farthest`` value)."""
     if not listed:
         return None
-    cands = candidates(conditions, n)
+    cands, alts, points = search_points(conditions, fixed, listed, effects, n)
     if not cands:
         return None
-    by_name = {e.name: e for e in effects}
-    alts = [(x["name"], fixed + by_name[x["name"]].overrides(x["farthest"])) for x in listed]
-    points = [(c, list(fixed)) for c in cands] + [(c, over) for _, over in alts for c in cands]
     progress(f"discrepancy: the next test, {len(cands)} condition(s) x {1 + len(alts)} model(s): {len(points)} runs")
     feats = model.evaluate(points, "next test")
     named = dict(zip([c.name for c in cands], feats[:len(cands)]))
@@ -165,12 +180,9 @@ def search_tied(conditions, model, measured: dict, fixed: list[str], tied: list,
                 progress=print) -> dict | None:
     """The test that tells the tied effects apart (module note); ``tied``: workflow's ``tied_effects`` rows
     (each at its calibrated ``value``)."""
-    cands = candidates(conditions, n)
+    cands, models, points = tied_points(conditions, fixed, tied, effects, n)
     if len(tied) < 2 or not cands:
         return None
-    by_name = {e.name: e for e in effects}
-    models = [(t["name"], fixed + by_name[t["name"]].overrides(t["value"])) for t in tied]
-    points = [(c, over) for _, over in models for c in cands]
     progress(f"discrepancy: the test that separates {' and '.join(t['name'] for t in tied)}, {len(cands)} "
              f"condition(s) x {len(models)} model(s): {len(points)} runs")
     feats = iter(model.evaluate(points, "next test"))

@@ -162,14 +162,23 @@ def interval(effect, evaluated: list, measured: dict, value: float, level: float
             "open_at": [side for side, k in (("low", a == 0), ("high", b == len(v) - 1)) if k]}
 
 
+def _interval_ends(iv: dict) -> list:
+    return [(side, x) for side, x in zip(("low", "high"), iv["interval"]) if side not in iv["open_at"]]
+
+
+def check_interval_points(effect, iv: dict, conditions, fixed: list[str]) -> list:
+    """The (condition, overrides) runs ``check_interval`` reads."""
+    return [(c, fixed + effect.overrides(x)) for _, x in _interval_ends(iv) for c in conditions]
+
+
 def check_interval(effect, iv: dict, conditions, model, measured, fixed: list[str], label: str) -> dict:
     """Runs at the interval's inner ends (an end at a bound needs none): their chi^2 against the
     surrogate's least + delta.  ``within`` is True when the run agrees that the end is (about) where the
     data start to reject the value: its chi^2 at most 1.5 delta above the least."""
-    ends = [(side, x) for side, x in zip(("low", "high"), iv["interval"]) if side not in iv["open_at"]]
+    ends = _interval_ends(iv)
     if not ends:
         return {}
-    feats = model.evaluate([(c, fixed + effect.overrides(x)) for _, x in ends for c in conditions], label)
+    feats = model.evaluate(check_interval_points(effect, iv, conditions, fixed), label)
     out, it = {}, iter(feats)
     for side, x in ends:
         fc = {c.name: next(it) for c in conditions}
@@ -236,14 +245,18 @@ def not_excluded(effects, evaluated: dict, base: dict, reference: dict, measured
     return out
 
 
+def check_not_excluded_points(listed: list, effects, conditions, fixed: list[str]) -> list:
+    """The (condition, overrides) runs ``check_not_excluded`` reads."""
+    by_name = {e.name: e for e in effects}
+    return [(c, fixed + by_name[x["name"]].overrides(x["farthest"])) for x in listed for c in conditions]
+
+
 def check_not_excluded(listed: list, effects, conditions, model, measured, fixed: list[str]) -> int:
     """A run of the named model with each listed effect at the far end of its range: its chi^2 against the
     superposition's bound (``check``).  Returns the runs it cost."""
-    by_name = {e.name: e for e in effects}
     if not listed:
         return 0
-    feats = iter(model.evaluate([(c, fixed + by_name[x["name"]].overrides(x["farthest"])) for x in listed
-                                 for c in conditions], "not excluded"))
+    feats = iter(model.evaluate(check_not_excluded_points(listed, effects, conditions, fixed), "not excluded"))
     for x in listed:
         s = _chi2_of({c.name: next(feats) for c in conditions}, measured)
         x["check"] = {"value": x["farthest"], "chi2": s, "chi2_bound": x["chi2_least"] + x["delta_chi2"],

@@ -20,7 +20,7 @@ interval and the effects not ruled out are read in profile.py.
    polynomial through those runs (the surrogate); the key's value that
    minimises chi^2 on the surrogate; a verifying run there, which joins the
    surrogate, REFINE times for the REFINE_TOP candidates whose surrogate
-   promises the least chi^2 (a bisection
+   promises the least chi^2, while it promises REFINE_GAIN below the best run (a bisection
    towards the best run when the surrogate proposes a value already run).  A
    candidate's calibrated value is its run with the least chi^2.
 3. Rank by BIC = chi^2 + k ln n (k = 1 calibrated parameter per effect,
@@ -68,12 +68,15 @@ from ccpj.cli import SimulationError
 from discrepancy import null as NULL
 from discrepancy.features import FEATURES, chi2, compare, gap_norm, measured_features, total_sigma
 from discrepancy.profile import (ALPHA, _candidate_null, _chi2_of, _prediction_table, _ran, _u, check_interval,
+                                 check_interval_points, check_not_excluded_points,
                                  check_not_excluded, interval, keyed_chi2, not_excluded, superposed_chi2,
                                  surrogate_best, surrogate_chi2)
 
 GRID_POINTS = 3
 REFINE = 3             # verifying runs at the surrogate's minimum, each one refitting the surrogate
 REFINE_TOP = 2         # ... for the leading candidates only (the others cannot win)
+REFINE_GAIN = 1.0      # ... while the surrogate promises at least this much chi^2 below the best run: one unit,
+                       # a sixth of the runner-up margin and of the 99 % interval's rise (chi^2_1: 6.63)
 FEASIBLE_HALVINGS = 2  # rounds of halving a failed grid value towards the values that ran
 MARGIN_NONE = 10.0
 MARGIN_RUNNER = 6.0
@@ -165,6 +168,10 @@ def own_effect_test(null: dict, name: str, drop: float) -> dict:
     return {"lambda": lam, "p_value": drawn_p(own, lam) if own is not None else 1.0, "draws": null["draws"]}
 
 
+def _best_run_chi2(evaluated: list, measured: dict) -> float:
+    return min((_chi2_of(f, measured) for _, f in evaluated), default=float("inf"))
+
+
 def _propose(effect, evaluated: list, measured: dict) -> float | None:
     """The next value to run: the surrogate's minimum, or, when that was run already, the midpoint
     between the best run and its better neighbour (a bisection towards the minimum)."""
@@ -225,12 +232,14 @@ def runs_needed(n_conditions: int, n_effects: int, grid_points: int, max_effects
     return one + n_conditions * (1 + top + REFINE * min(REFINE_TOP, top) + 2 + REFINE)
 
 
-def _with_model_scatter(conditions, model, measured: dict) -> tuple[dict, int]:
+def _with_model_scatter(conditions, model, measured: dict, along: list = ()) -> tuple[dict, int]:
     """Every condition's readings with the model's scatter (discrepancy/null.py), from the model as it
     stands and a run with the time step alone shortened, in one batch; and the runs it cost beyond the
-    model as it stands (which the calibration runs anyway, then from the cache)."""
+    model as it stands (which the calibration runs anyway, then from the cache).  ``along``: more
+    (condition, overrides) runs for the same batch (the first stage's grid: nothing of it waits for the
+    scatter, and one batch keeps both workers busy to its end), read back from the cache by their stage."""
     points = [(c, []) for c in conditions] + [(c, NULL.perturbed_overrides(model.config(c))) for c in conditions]
-    feats = model.evaluate(points, "model scatter")
+    feats = model.evaluate(points + list(along), "model scatter")[:len(points)]
     out = {}
     for c, f0, f1 in zip(conditions, feats[:len(conditions)], feats[len(conditions):]):
         if f0 is None:
@@ -240,6 +249,15 @@ def _with_model_scatter(conditions, model, measured: dict) -> tuple[dict, int]:
                                   f"failed for condition {c.name}, so its scatter is unknown; see {model.cache}")
         out[c.name] = NULL.with_model_scatter(measured[c.name], NULL.model_scatter(f0, f1))
     return out, len(conditions)
+
+
+def _grid_points(conditions, effects, model, fixed: list[str], grid_points: int, grids: dict | None = None):
+    """Each candidate's off value, its grid (``grids`` in place of the grid of ``grid_points`` where given; the off
+    value left out: it is the model with ``fixed`` alone) and the (condition, overrides) runs of those grids."""
+    offs = {e.name: e.off_value(model.config(conditions[0])) for e in effects}
+    grids = {e.name: [v for v in (grids or {}).get(e.name, e.grid(grid_points)) if abs(v - offs[e.name]) > 1e-12]
+             for e in effects}
+    return offs, grids, [(c, fixed + e.overrides(v)) for e in effects for v in grids[e.name] for c in conditions]
 
 
 def _calibrate(conditions, effects, model, measured: dict, fixed: list[str], grid_points: int,
@@ -255,10 +273,7 @@ def _calibrate(conditions, effects, model, measured: dict, fixed: list[str], gri
     # the model with `fixed` alone and every candidate's grid in one batch: both cores stay busy.
     # A grid point at the effect's off value is that model, which runs anyway (string_hysteresis at 0:
     # a configuration of another hash, the same model bit for bit)
-    offs = {e.name: e.off_value(model.config(conditions[0])) for e in effects}
-    grids = {e.name: [v for v in (grids or {}).get(e.name, e.grid(grid_points)) if abs(v - offs[e.name]) > 1e-12]
-             for e in effects}
-    points = [(c, fixed + e.overrides(v)) for e in effects for v in grids[e.name] for c in conditions]
+    offs, grids, points = _grid_points(conditions, effects, model, fixed, grid_points, grids)
     every = model.evaluate([(c, list(fixed)) for c in conditions] + points, label)
     base, feats = every[:len(conditions)], iter(every[len(conditions):])
     ranking, candidates = [], {}
@@ -289,6 +304,11 @@ def _calibrate(conditions, effects, model, measured: dict, fixed: list[str], gri
     # refinement: the leading candidates get a verifying run at the surrogate's minimum, REFINE times
     for _ in range(REFINE if effects else 0):
         lead = sorted(effects, key=lambda e: surrogate_chi2(e, evaluated[e.name], measured))[:REFINE_TOP]
+        # a leader whose surrogate promises less than REFINE_GAIN below its best run has converged: a verifying
+        # run could not move its chi^2 by what the verdict reads (each round is a batch of its own that waits on
+        # the last; issue 47: a full-beam case in 15 min)
+        lead = [e for e in lead if _best_run_chi2(evaluated[e.name], measured)
+                - surrogate_chi2(e, evaluated[e.name], measured) >= REFINE_GAIN]
         proposals = [(e, _propose(e, evaluated[e.name], measured)) for e in lead]
         proposals = [(e, v) for e, v in proposals if v is not None]
         if not proposals:
@@ -400,14 +420,15 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
     from discrepancy import next_test as NT
     cost = StageCost(model)
     measured = {c.name: measured_features(c.curves, c.summary, model.config(c)) for c in conditions}
-    measured, scatter_runs = _with_model_scatter(conditions, model, measured)
-    cost.mark("the model as it stands and its scatter")
+    measured, scatter_runs = _with_model_scatter(conditions, model, measured,
+                                                 _grid_points(conditions, effects, model, [], grid_points)[2])
+    cost.mark("the model's scatter and every candidate's grid, one batch")
     progress(f"discrepancy: {len(conditions)} condition(s), {len(effects)} candidate(s), "
              f"{runs_needed(len(conditions), len(effects), grid_points, max_effects)} model runs planned "
              f"(and up to {2 * FEASIBLE_HALVINGS} more a candidate and condition where grid values fail)")
     base, ranking1, candidates, evaluated = _calibrate(conditions, effects, model, measured, [], grid_points,
                                                        "baseline+calibration")
-    cost.mark("first stage: every candidate calibrated")
+    cost.mark("first stage: the leaders' verifying runs")
     # (the model without any effect ran for every condition: _with_model_scatter stops where it did not)
     gaps_before = {c.name: compare(measured[c.name], f) for c, f in zip(conditions, base)}
     base_by_cond = {c.name: f for c, f in zip(conditions, base)}
@@ -426,6 +447,7 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
                                                        "alpha_each": ALPHA},
               "ranking": ranking, "n_features": n}
     named, parameters, gaps_after, reason = [], {}, gaps_before, ""
+    interval_checks = []           # (effect, the overrides it is checked on top of): run after the verdict
     # two tests, each at ALPHA (a family-wise false-alarm rate of at most 2 ALPHA): the omnibus chi^2 sees
     # a gap of any shape, the leading effect's likelihood ratio one along the library's effects
     sig_before = sig_before or lr["p_value"] < ALPHA
@@ -479,8 +501,8 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
                     verdict, named, parameters, gaps_after = "explained", [first.name], _parameter(first, value), gaps1
                     iv = interval(first, evaluated[first.name], measured, value, null=null)
                     if iv is not None:
-                        iv["check_runs"] = check_interval(first, iv, conditions, model, measured, [], "interval")
                         parameters[first.key].update(iv)
+                        interval_checks.append((first, []))
                     reason = (f"{first.name} beats no effect by {d_none:.3g} and the runner-up by {d_runner:.3g} "
                               f"(BIC); its remaining gap has p = {p_after:.3g}")
             else:
@@ -503,11 +525,12 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
                         e2, v2, gaps2 = second["named"]
                         verdict, named, gaps_after = "explained", [first.name, e2.name], gaps2
                         parameters = {**_parameter(first, second["first_value"]), **_parameter(e2, v2)}
-                        for key, iv in second["intervals"].items():
+                        for key, (iv, e, fixed_e) in second["intervals"].items():
                             parameters[key].update(iv)
+                            interval_checks.append((e, fixed_e))
                         reason = (f"{first.name} beats no effect by {d_none:.3g} and the runner-up by {d_runner:.3g} "
                                   f"(BIC) but leaves a significant gap (p = {p_after:.3g}); " + second["reason"])
-    cost.mark("the verdict: a second effect, the named values' interval checks")
+    cost.mark("the verdict, with a second effect's stage where one is tried")
     # what the data cannot rule out on top of what was named (or of the model as it stands)
     reference = {cn: {f: g["model"] for f, g in per.items()} for cn, per in gaps_after.items()}
     offs = {e.name: e.off_value(model.config(conditions[0])) for e in effects}
@@ -515,11 +538,25 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
     fixed = [o for key, p in parameters.items() if key in by_key for o in by_key[key].overrides(p["value"])]
     listed = not_excluded([e for e in effects if e.name not in named], evaluated, base_by_cond, reference,
                           measured, offs, null=null)
+    n_next = NT.DEFAULT_SEARCHED if next_test_conditions is None else next_test_conditions
+    # the named values' interval checks, the not-excluded checks and the next test's runs depend on none of each
+    # other: one batch (each batch's last runs leave a worker idle), then each reads its runs from the cache
+    batch = [pt for e, fixed_e in interval_checks for pt in check_interval_points(e, parameters[e.key], conditions,
+                                                                                 fixed_e)]
+    batch += check_not_excluded_points(listed, effects, conditions, fixed)
+    if n_next > 0:
+        batch += (NT.tied_points(conditions, fixed, result["tied_effects"], effects, n_next)[2]
+                  if verdict == "ambiguous" else NT.search_points(conditions, fixed, listed, effects, n_next)[2]
+                  if listed else [])
+    if batch:
+        model.evaluate(batch, "checks and next test")
+    for e, fixed_e in interval_checks:
+        parameters[e.key]["check_runs"] = check_interval(e, parameters[e.key], conditions, model, measured, fixed_e,
+                                                         "interval")
     extra_runs = check_not_excluded(listed, effects, conditions, model, measured, fixed)
     extra_runs += sum(len(p.get("check_runs", {})) * len(conditions) for p in parameters.values())
     result["not_excluded"] = listed
-    cost.mark("not excluded, checked")
-    n_next = NT.DEFAULT_SEARCHED if next_test_conditions is None else next_test_conditions
+    cost.mark("interval and not-excluded checks and the next test's runs, one batch")
     if n_next <= 0:
         nxt = None
     elif verdict == "ambiguous":      # the test that tells the tied effects apart, not one against the model as it is
@@ -527,7 +564,7 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
     else:
         nxt = NT.search(conditions, model, measured, fixed, listed, effects, n_next, progress)
     result["next_test"] = nxt
-    cost.mark("the next test")
+    cost.mark("the next test chosen")
     result["cost"] = cost.table()
     extra_runs += nxt["runs"] if nxt else 0
     result["runs_beyond_the_first_stage"] = {"intervals, not_excluded and next_test": extra_runs,
@@ -647,8 +684,7 @@ def _second_effect(conditions, others, model, measured, first, value, first_row,
                             (first, v1, evaluated_refit[first.name], e2.overrides(v2))):
         iv = interval(e, ev, measured, v, null=null)
         if iv is not None:
-            iv["check_runs"] = check_interval(e, iv, conditions, model, measured, fixed, "interval")
-            intervals[e.key] = iv
+            intervals[e.key] = (iv, e, fixed)      # checked by the caller, in one batch with the other checks
     return {"stage": stage, "named": (e2, v2, gaps2), "first_value": v1, "intervals": intervals,
             "reason": (f"{e2.name} added on top beats {alone} by {d_alone:.3g} and the runner-up by {d_runner2:.3g} "
                        f"(BIC, 2 parameters); {first.name} calibrated again with it in place, {value:.4g} -> {v1:.4g}; "

@@ -15,7 +15,7 @@ Geometry.  Each bead is the revolved parallelogram of ccpj.bead_geometry with sh
 fillets would need elements a tenth of that at the edges, and the DEM's rounded edges are 0.05 mm (say so
 when comparing).  All beads are meshed at once and fragmented, so that each conical interface is meshed once
 and then split (a cone meshed twice overlaps itself by its chord sag); each bead gets its own copy of the
-face's nodes.  Linear tetrahedra (C3D4), finer near the indenter.  Half model: the bending plane x-y is a
+face's nodes.  Linear tetrahedra (C3D4; --element C3D10 quadratic), finer near the indenter.  Half model: the bending plane x-y is a
 plane of symmetry (u_z = 0 there); every load is halved in the deck and every force doubled back.
 
 The cord.  A nylon cord through frictionless bores (Text S2: the string-bead friction changed nothing) carries
@@ -80,10 +80,18 @@ INDENTER_REFINE_RADIUS_MM = 4.0  # the tip bead's mesh is finer within this of t
 
 
 # ---------------------------------------------------------------------------------------------------- geometry
-def mesh_beam(geom: BeadGeometry, beads: int, size: float, fine: float, x_ind: float) -> dict:
+# gmsh's 10-node tetrahedron numbers its last two edge nodes (2-3, 1-3) the other way round from CalculiX's C3D10
+# (1-3, 2-3): the columns that turn one into the other
+GMSH_TET10_TO_C3D10 = [0, 1, 2, 3, 4, 5, 6, 7, 9, 8]
+ELEMENTS = {"C3D4": (4, 4), "C3D10": (11, 10)}     # CalculiX type -> (gmsh element type, nodes)
+
+
+def mesh_beam(geom: BeadGeometry, beads: int, size: float, fine: float, x_ind: float, element: str = "C3D4") -> dict:
     """The beads (z >= 0, mm) fragmented so that each interface is meshed once, then split; the indenter is a
     separate half cylinder (axis along z) touching the tip bead's top at x_ind.  Returns node tags and
-    coordinates, each volume's C3D4 connectivity (beads base first, then the indenter)."""
+    coordinates, each volume's connectivity in CalculiX's order (beads base first, then the indenter).
+    ``element`` C3D10: quadratic tetrahedra, their edge nodes on the exact cones and cylinders (gmsh places
+    them on the CAD surfaces), the first four columns the corners as in C3D4 (faces S1..S4 alike)."""
     import gmsh
     mm = 1e3
     L, Ro = geom.length * mm, geom.outer_radius * mm
@@ -118,12 +126,16 @@ def mesh_beam(geom: BeadGeometry, beads: int, size: float, fine: float, x_ind: f
         gmsh.option.setNumber("Mesh.CharacteristicLengthMin", min(fine, size))
         gmsh.option.setNumber("Mesh.CharacteristicLengthMax", size)
         gmsh.model.mesh.generate(3)
+        gmsh_type, per = ELEMENTS[element]
+        if per == 10:
+            gmsh.model.mesh.setOrder(2)
         tags, xyz, _ = gmsh.model.mesh.getNodes()
         xyz = xyz.reshape(-1, 3)
         volumes = {}
         for dim, tag in gmsh.model.getEntities(3):
             et, _, en = gmsh.model.mesh.getElements(dim, tag)
-            volumes[tag] = np.asarray(en[list(et).index(4)], dtype=np.int64).reshape(-1, 4)
+            conn = np.asarray(en[list(et).index(gmsh_type)], dtype=np.int64).reshape(-1, per)
+            volumes[tag] = conn[:, GMSH_TET10_TO_C3D10] if per == 10 else conn
     finally:
         gmsh.finalize()
     tags = np.asarray(tags, dtype=np.int64)
@@ -220,9 +232,9 @@ def write_deck(path: Path, mesh: dict, geom: BeadGeometry, p: dict) -> dict:
         y = Ro + INDENTER_RADIUS * mm if t in (i_ref, i_rot) else 0.0
         lines.append(f"{t}, {x:.9g}, {y:.9g}, 0")
     for k, els in enumerate(bead_els):
-        lines.append(f"*ELEMENT, TYPE=C3D4, ELSET=B{k}")
+        lines.append(f"*ELEMENT, TYPE={p['element']}, ELSET=B{k}")
         lines += [f"{e}, " + ", ".join(str(int(v)) for v in conn) for e, conn in els]
-    lines.append("*ELEMENT, TYPE=C3D4, ELSET=IND")
+    lines.append(f"*ELEMENT, TYPE={p['element']}, ELSET=IND")
     lines += [f"{e}, " + ", ".join(str(int(v)) for v in conn) for e, conn in ind_els]
     lines += ["*ELSET, ELSET=BEADS"] + [", ".join(f"B{k}" for k in range(n))]
     e_next = start
@@ -393,14 +405,14 @@ def run(args) -> dict:
          "pretension_N": s.pretension, "cord_stiffness_N_mm": cord_k, "mesh_size_mm": args.mesh_size_mm,
          "travel_mm": args.travel_mm, "increment_mm": args.increment_mm,
          "indenter_x_mm": args.beads * geom.length * mm - s.indenter_offset * mm,
-         "bead_mass_kg": s.bead_density * geom.volume_sharp()}
+         "bead_mass_kg": s.bead_density * geom.volume_sharp(), "element": args.element}
     t0 = time.time()
-    mesh = mesh_beam(geom, args.beads, args.mesh_size_mm, args.fine_mm, p["indenter_x_mm"])
+    mesh = mesh_beam(geom, args.beads, args.mesh_size_mm, args.fine_mm, p["indenter_x_mm"], args.element)
     work = args.keep or Path(tempfile.mkdtemp(prefix="beam_fe_"))
     work.mkdir(parents=True, exist_ok=True)
     info = write_deck(work / "beam.inp", mesh, geom, p)
     print(f"beam FE: {args.beads} beads at {args.angle:g} deg, {info['nodes']} nodes, {info['bead_elements']} + "
-          f"{info['indenter_elements']} C3D4, penalty {info['penalty_N_per_mm3']:.3g} N/mm3; solving in {work} ...",
+          f"{info['indenter_elements']} {args.element}, penalty {info['penalty_N_per_mm3']:.3g} N/mm3; solving in {work} ...",
           flush=True)
     ccx = shutil.which("ccx")
     if ccx is None:
@@ -523,7 +535,7 @@ def store(args, res: dict, rows: list[dict], out: Path) -> None:
                                    "omp_threads": int(os.environ.get("OMP_NUM_THREADS", "2")),
                                    "increments": len(res["increments"]), "ccx": "CalculiX 2.20 (Debian calculix-ccx)"})
     write_json(out / "model.json", {"params": res["params"], "deck": info,
-                                    "edge_radius_mm": 0.0, "element": "C3D4", "half_model": True,
+                                    "edge_radius_mm": 0.0, "element": args.element, "half_model": True,
                                     "cord": "one SPRINGA a joint between the facing bore ends, T0 + k_cord x elongation"})
 
 
@@ -533,6 +545,8 @@ def main(argv=None) -> int:
     ap.add_argument("--beads", type=int, default=5, help="beads, the held base included (at least 2)")
     ap.add_argument("--mesh-size-mm", type=float, default=1.5)
     ap.add_argument("--fine-mm", type=float, default=0.7, help="element size near the indenter's contact")
+    ap.add_argument("--element", choices=tuple(ELEMENTS), default="C3D4",
+                    help="linear tetrahedra (C3D4, stiff in bending) or quadratic ones (C3D10: the mesh study's check)")
     ap.add_argument("--travel-mm", type=float, default=6.0, help="the indenter's travel (the 5-bead beam's lever "
                     "arm is 52.5 mm; 6 mm turns its base joint about as far as 20 mm turns the 11-bead beam's)")
     ap.add_argument("--increment-mm", type=float, default=0.25, help="largest increment of the indenter's travel")
