@@ -9,6 +9,19 @@ import tempfile
 from pathlib import Path
 
 
+def git_commit(short: bool = False) -> str:
+    """The project's commit (HEAD of the repository this file is in), "unknown" outside a git checkout: what a
+    run's record and a page's header say they were made with."""
+    import subprocess
+    root = Path(__file__).resolve().parents[1]
+    try:
+        out = subprocess.run(["git", "-C", str(root), "rev-parse", *(["--short"] if short else []), "HEAD"],
+                             capture_output=True, text=True, timeout=5).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    return out or "unknown"
+
+
 def process_umask() -> int:
     """The process's umask, read without changing it (os.umask sets it to read it, which would let another
     thread's file be made with the wrong mode meanwhile)."""

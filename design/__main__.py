@@ -30,7 +30,8 @@ import pandas as pd  # noqa: E402
 from ccpj import config as C  # noqa: E402
 from ccpj.cli import run_main  # noqa: E402
 from ccpj.io import write_csv, write_json  # noqa: E402
-from design.search import AXES, DEFAULT_REL_TOL, Design, nearest, parse_fix, parse_target, rank  # noqa: E402
+from design.search import (AXES, DEFAULT_REL_TOL, Design, case_name, case_overrides, nearest, parse_fix,  # noqa: E402
+                           parse_target, rank, verdicts)
 from design.surrogate import Z_INTERVAL, Surrogate  # noqa: E402
 from sweep.chart import ANGLE, FIGURES, TENSION  # noqa: E402
 
@@ -70,25 +71,11 @@ def describe(d: Design) -> str:
 def run_design(d: Design, meta: dict, out: Path, force: bool) -> dict:
     """The design as one YADE case, run the way the chart's cases ran (sweep/case.py)."""
     from sweep.case import run_case
-    name = f"a{d.angle_deg:g}_T{d.tension_N:g}N"
-    overrides = [f"{ANGLE}={d.angle_deg:g}", f"{TENSION}={d.tension_N:g}"] + list(meta.get("overrides", []))
+    name, overrides = case_name(d), case_overrides(d, meta.get("overrides", []))
     print(f"design: running {describe(d)} in YADE ({' '.join(overrides)}) -> {out / name}", flush=True)
     row = run_case(str(ROOT), PY, name, overrides, None, str(out / name), force, 1)
     return {"case": name, "folder": str(out / name), "overrides": overrides, "status": row["status"],
             "failure": row["failure"], "wall_time_s": row["wall_time_s"], "metrics": row["metrics"]}
-
-
-def verdicts(d: Design, targets, achieved: dict) -> list[dict]:
-    out = []
-    for name, p in d.predicted.items():
-        col = FIGURES[name][0]
-        got = achieved.get(col)
-        tg = [t for t in targets if t.figure == name]
-        out.append({"figure": name, "achieved": got, "predicted": p.mean, "low": p.low, "high": p.high,
-                    "inside_interval": None if got is None else bool(p.low <= got <= p.high),
-                    "target": "; ".join(t.text() for t in tg) or None,
-                    "target_met": None if not tg or got is None else all(t.met(got) for t in tg)})
-    return out
 
 
 def main(argv=None) -> int:

@@ -198,3 +198,28 @@ def nearest(sur: Surrogate, targets: list[Target], fixed: dict[str, float]) -> t
         means = [sur._prediction(tg.figure, m, 0.0).mean for m in pred[tg.figure][0]]
         spans[tg.figure] = (min(means), max(means))
     return _design(sur, a[best], t[best], p[best]), spans
+
+
+def case_name(d: Design) -> str:
+    """A design's YADE case: its folder's name."""
+    return f"a{d.angle_deg:g}_T{d.tension_N:g}N"
+
+
+def case_overrides(d: Design, chart_overrides) -> list[str]:
+    """A design's YADE case, run the way the chart's cases ran: its two axes and the chart's own overrides."""
+    return [f"{ANGLE}={d.angle_deg:g}", f"{TENSION}={d.tension_N:g}"] + list(chart_overrides)
+
+
+def verdicts(d: Design, targets: list[Target], achieved: dict) -> list[dict]:
+    """Each figure of a design that ran: what it achieved (its run's metrics, ``achieved``) against the predicted
+    interval, and against its targets."""
+    out = []
+    for name, p in d.predicted.items():
+        got = achieved.get(FIGURES[name][0])
+        got = None if got is None or (isinstance(got, float) and math.isnan(got)) else got
+        tg = [t for t in targets if t.figure == name]
+        out.append({"figure": name, "achieved": got, "predicted": p.mean, "low": p.low, "high": p.high,
+                    "inside_interval": None if got is None else bool(p.low <= got <= p.high),
+                    "target": "; ".join(t.text() for t in tg) or None,
+                    "target_met": None if not tg or got is None else all(t.met(got) for t in tg)})
+    return out

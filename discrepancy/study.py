@@ -9,7 +9,8 @@ candidate; the negative control hides nothing, and one case hides two effects (f
 selection).  The seed's cases: Table S2 (40
 deg, 50 N: E_app 229.9 MPa, loss factor 0.54, no std given, so the default 5 %
 applies) as a summary-only condition, and the seed's FE at its bead-bead friction
-0.15 (242.6 MPa, 0.47) as another (seed_table_s2_fe).  Writes OUT/<case>/ (the measured folder
+0.15 (242.6 MPa, 0.47) as another (seed_table_s2_fe); issue 41's open FE beam (open_fe_beam: its
+stored 40 and 90 deg curves of the 5-bead beam, each with the DEM configuration of the same beam).  Writes OUT/<case>/ (the measured folder
 and the workflow's output) and OUT/study.csv, one row per case: hidden change,
 verdict, named effect, calibrated value, gap norms before and after.
 """
@@ -54,9 +55,27 @@ HIDDEN = {
 # its chosen bead-bead friction 0.15 (issue 30, item 4: the seed's two sets of numbers as two measured folders)
 TABLE_S2 = {"apparent_bending_modulus_MPa": 229.9, "loss_factor": 0.54}
 TABLE_S2_FE = {"apparent_bending_modulus_MPa": 242.6, "loss_factor": 0.47}
+# issue 41's open FE beam (fe_reference/beam: CalculiX, 5 beads, 6 mm of travel, 40 and 90 deg) as a measured set:
+# one curve a condition, so each feature carries the default 5 % (the FE's own discretisation error is of that
+# order: its first secant moves by about 10 % a mesh refinement, its F(6 mm) by 3 %); each condition is the FE's
+# dem_overrides.txt, the DEM of the same beam (its cord the FE's: frictionless bores, one tension)
+FE_BEAM = Path(__file__).resolve().parents[1] / "fe_reference" / "beam" / "results"
+OPEN_FE_CASES = {"open_fe_beam": ("(issue 41's open FE beam: fe_reference/beam/results/a40 and a90)", ("a40", "a90"))}
 SEED_CASES = {"seed_table_s2": ("(Table S2, the seed's experiment)", TABLE_S2, ""),
               "seed_table_s2_fe": ("(Table S2, the seed's FE at bead-bead friction 0.15)", TABLE_S2_FE,
                                    "[friction]\nbead_bead = 0.15\n")}
+
+
+def write_open_fe_condition(stored: Path, folder: Path) -> None:
+    """A condition folder from a stored open-FE run: its DEM configuration (dem_overrides.txt, the output keys
+    left out: they are the model's, not the specimen's) and its curve (travel, force and phase only)."""
+    from discrepancy.measured import conditions_toml
+    from ccpj.io import write_csv
+    lines = [x.strip() for x in (stored / "dem_overrides.txt").read_text().splitlines() if x.strip()]
+    settings = dict(C.parse_override(x) for x in lines if not x.startswith("output."))
+    write_text(folder / "conditions.toml", conditions_toml(settings))
+    curve = pd.read_csv(stored / "curve.csv")[["displacement_mm", "force_N", "phase"]]
+    write_csv(folder / "fe_curve.csv", curve)
 
 
 def merged_rows(path: Path, rows: list[dict], order: list[str]) -> pd.DataFrame:
@@ -84,7 +103,7 @@ def main(argv=None) -> int:
     write_text(base, f'[numerics]\nresolution = "{args.resolution}"\n')
     cache = out / "runs"
     rows = []
-    cases = list(HIDDEN) + list(SEED_CASES)
+    cases = list(HIDDEN) + list(SEED_CASES) + list(OPEN_FE_CASES)
     for name in cases:
         if args.only and name not in args.only:
             continue
@@ -96,6 +115,11 @@ def main(argv=None) -> int:
                        "[bead]\ncone_angle_deg = 40\n[test]\npretension_N = 50\n" + extra)
             write_text(measured / "a40_50N" / "summary.csv", "quantity,value,std\n" + "".join(
                 f"{q},{v},\n" for q, v in numbers.items()))
+            hidden = [what]
+        elif name in OPEN_FE_CASES:
+            what, folders = OPEN_FE_CASES[name]
+            for f in folders:
+                write_open_fe_condition(FE_BEAM / f, measured / f)
             hidden = [what]
         else:
             hidden = HIDDEN[name]

@@ -15,7 +15,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -27,7 +26,7 @@ import pandas as pd  # noqa: E402
 
 from ccpj import config as C  # noqa: E402
 from ccpj.cli import run_main  # noqa: E402
-from ccpj.io import write_text  # noqa: E402
+from ccpj.io import git_commit, write_text  # noqa: E402
 
 # the seed's numbers (Table S2; Text S1), as postprocess/report.py and studies/table_s2.py quote them
 SEED_E_APP_MPA = {"experiment": 229.9, 0.10: 216.6, 0.15: 242.6, 0.20: 263.0}
@@ -199,14 +198,6 @@ def tunability_rows(runs: Path) -> list[str]:
     return rows
 
 
-def commit() -> str:
-    try:
-        return subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
-                              check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
-
-
 def page(runs: Path, reports: Path) -> str:
     bend, meta = bending_rows(runs)
     rows = (bend + table_s2_rows(runs) + axial_rows(runs) + string_rows(runs) + rigid_rows(reports) + vibration_rows(runs)
@@ -215,7 +206,7 @@ def page(runs: Path, reports: Path) -> str:
         "# Results of the main job",
         "",
         f"Written by `studies/results.py` from the outputs of `./run_all.sh` on {time.strftime('%Y-%m-%d')}, "
-        f"commit {(meta.get('git_commit') or commit())[:7]} (the runs'), model version {meta.get('model_version', C.MODEL_VERSION)}, "
+        f"commit {(meta.get('git_commit') or git_commit(short=True))[:7]} (the runs'), model version {meta.get('model_version', C.MODEL_VERSION)}, "
         f"{meta.get('resolution', '?')} resolution. Every number is read from the file named in its row; rerun the "
         "main job and this page follows. What the gaps to the seed mean, and what was tried: "
         "[fidelity.md](fidelity.md); the model: [model.md](model.md).",

@@ -39,8 +39,8 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from ccpj import config as C  # noqa: E402
-from ccpj.io import save_figure, write_csv, write_json, write_text  # noqa: E402
-from design.search import nearest, parse_fix, parse_target, rank  # noqa: E402
+from ccpj.io import git_commit, save_figure, write_csv, write_json, write_text  # noqa: E402
+from design.search import case_name, case_overrides, nearest, parse_fix, parse_target, rank, verdicts  # noqa: E402
 from design.surrogate import Z_INTERVAL, Surrogate  # noqa: E402
 from sweep.cases import run_cases  # noqa: E402
 from sweep.chart import (ANGLE, FIGURES, LOWEST_STATES, START, TENSION, chart_frame, loss_factor_changes,  # noqa: E402
@@ -96,9 +96,8 @@ def chart_runs(runs: Path, resolution: str, workers: int) -> tuple[pd.DataFrame,
     with open(runs / f"chart_{resolution}.log", "w") as log:
         subprocess.call(cmd, stdout=log, stderr=subprocess.STDOUT, cwd=ROOT)
     df = pd.read_csv(out / "results.csv")
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, cwd=ROOT).stdout.strip()
     meta = {"table": str(TABLE.relative_to(ROOT)), "overrides": extra, "resolution": resolution,
-            "model_version": C.MODEL_VERSION, "commit": commit, "date": time.strftime("%Y-%m-%d"),
+            "model_version": C.MODEL_VERSION, "commit": git_commit(short=True), "date": time.strftime("%Y-%m-%d"),
             "cases": len(df), "case_wall_s": float(df["wall_time_s"].sum()), "workers": workers,
             "this_call_s": time.time() - t0}
     return df, meta
@@ -121,8 +120,7 @@ def validate(chart: pd.DataFrame, meta: dict, runs: Path, workers: int) -> pd.Da
         fixed = dict(parse_fix(f) for f in fixes)
         best = rank(sur, tg, fixed, 1, off_chart=True)
         proposals.append((targets, fixes, tg, best[0] if best else None))
-    cases = {f"a{d.angle_deg:g}_T{d.tension_N:g}N": [f"{ANGLE}={d.angle_deg:g}", f"{TENSION}={d.tension_N:g}"]
-             + list(meta["overrides"]) for _, _, _, d in proposals if d is not None}
+    cases = {case_name(d): case_overrides(d, meta["overrides"]) for _, _, _, d in proposals if d is not None}
     results = run_cases(cases, runs, workers)
     rows = []
     for targets, fixes, tg, d in proposals:
@@ -130,13 +128,13 @@ def validate(chart: pd.DataFrame, meta: dict, runs: Path, workers: int) -> pd.Da
         if d is None:
             rows.append({**row, "status": "no design"})
             continue
-        r = results[f"a{d.angle_deg:g}_T{d.tension_N:g}N"]
+        r = results[case_name(d)]
         row.update({ANGLE: d.angle_deg, TENSION: d.tension_N, "probability": d.probability, "status": r["status"]})
-        m = r["metrics"] or {}
-        for name, p in d.predicted.items():
-            got = m.get(FIGURES[name][0], math.nan)
-            row.update({f"{name}_predicted": p.mean, f"{name}_low": p.low, f"{name}_high": p.high,
-                        f"{name}_achieved": got, f"{name}_inside": bool(p.low <= got <= p.high)})
+        for v in verdicts(d, tg, r["metrics"] or {}):
+            name = v["figure"]
+            row.update({f"{name}_predicted": v["predicted"], f"{name}_low": v["low"], f"{name}_high": v["high"],
+                        f"{name}_achieved": math.nan if v["achieved"] is None else v["achieved"],
+                        f"{name}_inside": bool(v["inside_interval"])})
         # the targeted figures: inside the stated interval, and the targets met
         row["targeted_inside"] = all(row.get(f"{t.figure}_inside", False) for t in tg)
         row["targets_met"] = all(t.met(row.get(f"{t.figure}_achieved", math.nan)) for t in tg)

@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -39,17 +38,9 @@ from ccpj import config as C  # noqa: E402
 from ccpj.bead_compliance import check_body  # noqa: E402
 from ccpj.cli import DeploymentEnded, ShapeNotHeld, SimulationError, run_main  # noqa: E402
 from ccpj.half_space import CONTACT_COLUMNS  # noqa: E402
-from ccpj.io import write_csv, write_json, write_text  # noqa: E402
+from ccpj.io import git_commit, write_csv, write_json, write_text  # noqa: E402
 
 IMPLEMENTED_TESTS = ("bending", "tensile", "compressive", "deploy", "lattice", "vibration")
-
-
-def git_commit() -> str:
-    try:
-        return subprocess.run(["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True, text=True,
-                              timeout=5).stdout.strip() or "unknown"
-    except Exception:
-        return "unknown"
 
 
 def batch_overrides() -> tuple[list[str], str | None]:
