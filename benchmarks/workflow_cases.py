@@ -15,9 +15,10 @@ cases of issue 47, item 2, each with what the workflow must say, judged in code 
 - ``model_noise``: the model itself with noise: nothing named, no significant discrepancy.
 
 Each case runs the whole workflow with every effect of the library (first stage, the second effect where the
-first leaves a gap, intervals, not_excluded, next_test) three ways: **cold** (its own empty cache: nothing run
-before), **warm** (again, on the cache the cold run filled) and, where a next test is proposed, **loop** (its
-condition made from the same hidden truth, added to the measured folder, the workflow again on the same cache).
+first leaves a gap, intervals, not_excluded, next_test) two or three ways: **cold** (its own empty cache: nothing
+run before), **warm** (again, on the cache the cold run filled) and, for ``edge_and_string`` (``--loop-all``:
+every case) where a next test is proposed, **loop** (its condition made from the same hidden truth, added to the
+measured folder, the workflow again on the same cache).
 Every run of the workflow reports its wall time and runs by stage (discrepancy.json's ``cost``).  The hidden
 truth's own runs sit in a cache of their own (OUT/truth_cache), so that the cold runs find nothing.
 
@@ -92,12 +93,14 @@ def _noise(res: dict, _loop: dict | None) -> tuple[bool, str]:
     return ok, f"nothing named, no significant discrepancy (verdict {res['verdict']})"
 
 
+# name -> (the hidden truth, what the workflow must say, whether the loop is part of the case: issue 47 asks it of
+# edge_and_string alone; --loop-all closes it on every case)
 CASES = {
-    "friction_020": (["friction.bead_bead=0.2"], _friction),
+    "friction_020": (["friction.bead_bead=0.2"], _friction, False),
     "edge_and_string": (["bead.edge_radius_mm=0.8", "string.axial_law=hysteretic", "string.loss_factor=0.15"],
-                        _edge_and_string),
-    "pretension_70": (["test.pretension_N=70"], _pretension),
-    "model_noise": ([], _noise),
+                        _edge_and_string, True),
+    "pretension_70": (["test.pretension_N=70"], _pretension, False),
+    "model_noise": ([], _noise, False),
 }
 
 
@@ -148,7 +151,29 @@ def _fresh_runs(res: dict, cache: Path) -> dict:
     return res
 
 
-def summary(res: dict) -> list[str]:
+def truth_of(hidden: list[str]) -> dict:
+    """The hidden truth's numeric keys: {key: value}."""
+    out = {}
+    for h in hidden:
+        k, v = C.parse_override(h)
+        if isinstance(v, (int, float)) and not isinstance(v, bool):
+            out[k] = float(v)
+    return out
+
+
+def _against_truth(key: str, p: dict, truth: dict) -> str:
+    """Whether a named value's interval (or a listed range) holds the hidden truth, said beside it."""
+    if key not in truth:
+        return ""
+    iv = p.get("interval") or p.get("range")
+    if not iv:
+        return f" (truth {truth[key]:.4g})"
+    inside = iv[0] <= truth[key] <= iv[1]
+    return f" (truth {truth[key]:.4g}: {'inside' if inside else '**outside**'})"
+
+
+def summary(res: dict, truth: dict | None = None) -> list[str]:
+    truth = truth or {}
     t = res["gap_test"]
     lines = [f"verdict: **{res['verdict']}** ({res['reason']})",
              f"gap tests: omnibus p = {t['omnibus_chi2_p']:.3g}, leading effect p = {t['leading_effect']['p_value']:.3g} "
@@ -157,13 +182,16 @@ def summary(res: dict) -> list[str]:
              f"{res['gap_norm_after']:.3g}"]
     for key, p in res["parameters"].items():
         iv = p.get("interval")
-        lines.append(f"named `{key}` = {p['value']:.4g}" + (f", interval {iv[0]:.4g}-{iv[1]:.4g}" if iv else ""))
+        lines.append(f"named `{key}` = {p['value']:.4g}" + (f", interval {iv[0]:.4g}-{iv[1]:.4g}" if iv else "")
+                     + _against_truth(key, p, truth))
     for t in res.get("tied_effects", []):
         iv = t.get("interval")
-        lines.append(f"tied: `{t['key']}` = {t['value']:.4g}" + (f", interval {iv[0]:.4g}-{iv[1]:.4g}" if iv else ""))
+        lines.append(f"tied: `{t['key']}` = {t['value']:.4g}" + (f", interval {iv[0]:.4g}-{iv[1]:.4g}" if iv else "")
+                     + _against_truth(t["key"], t, truth))
     for x in res["not_excluded"]:
         lines.append(f"not excluded: `{x['name']}` {x['range'][0]:.4g}-{x['range'][1]:.4g} {x['unit']} "
-                     f"(checked at {x['farthest']:.4g}: {'within' if x['check']['within'] else 'outside'})")
+                     f"(checked at {x['farthest']:.4g}: {'within' if x['check']['within'] else 'outside'})"
+                     + _against_truth(x["key"], x, truth))
     nxt = res.get("next_test")
     if nxt and not nxt.get("condition"):
         lines.append(f"next test: none ({nxt.get('reason', 'nothing to separate')})")
@@ -193,7 +221,7 @@ def loop_data(out: Path, measured: Path, nxt: dict, hidden: list[str], base: Pat
 
 def case(name: str, root: Path, base: Path, truth: Path, conditions=CONDITIONS, effects=None,
          loop: bool = True, warm: bool = True) -> dict:
-    hidden, expect = CASES[name]
+    hidden, expect, _ = CASES[name]
     out = root / name
     measured = out / "measured"
     if not all((measured / c).is_dir() for c, _ in conditions):
@@ -222,6 +250,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--beam", choices=("full", "reduced"), default="full")
     ap.add_argument("--only", action="append", choices=list(CASES))
+    ap.add_argument("--loop-all", action="store_true", help="close the loop on every case (default: edge_and_string)")
     ap.add_argument("--growth", action="store_true", help="friction_020 cold with 6 effects and with 4 conditions")
     ap.add_argument("--out", type=Path, default=ROOT / "runs" / "workflow_cases")
     ap.add_argument("--docs", action="store_true", help="write docs/discrepancy_cases.md")
@@ -232,17 +261,17 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     from discrepancy import effects as EF
     from discrepancy import workflow as W
-    root = args.out / args.beam
+    root = args.out.resolve() / args.beam          # absolute: a baseline's workflow runs in its own worktree
     root.mkdir(parents=True, exist_ok=True)
     base, truth = base_config(root, args.beam), root / "truth_cache"
     rows = []
     for name in args.only or list(CASES):
         print(f"workflow_cases: {name} ({args.beam} beam)", flush=True)
-        row = case(name, root, base, truth)
+        row = case(name, root, base, truth, loop=CASES[name][2] or args.loop_all)
         rows.append(row)
         for how in ("cold", "warm", "loop"):
             if how in row:
-                print(f"  {how}:", *summary(row[how]), sep="\n    ", flush=True)
+                print(f"  {how}:", *summary(row[how], truth_of(row["hidden"])), sep="\n    ", flush=True)
         print(f"  expectation {'held' if row['held'] else 'NOT HELD'}: {row['expectation']}", flush=True)
     growth = []
     if args.growth:
@@ -257,7 +286,7 @@ def main(argv=None) -> int:
     baseline = []
     if args.baseline != "none":
         from speed import worktree
-        tree = worktree(args.baseline, args.out)
+        tree = worktree(args.baseline, args.out.resolve())
         for name in args.baseline_case or ["friction_020"]:
             print(f"workflow_cases: {name} cold with the workflow of {args.baseline}", flush=True)
             out = root / name
@@ -290,7 +319,9 @@ def write_doc(beam: str, rows: list, growth: list, baseline: list, rev: str, W, 
            "**Cold**: the case's own empty cache. **Warm**: the same case again on the cache the cold run filled. "
            "**Loop**: the next test's condition made from the same hidden truth and added, on the same cache. "
            "The command's wall time includes the Dask cluster's start; the workflow's is what `discrepancy.json` "
-           "records (`cost`).", "",
+           "records (`cost`). A named value whose interval misses the hidden truth is marked **outside**: the "
+           "intervals are the workflow's 99 % ones, and a second named effect's is taken with the first held at its "
+           "value (a conditional interval, narrower than a profile over both).", "",
            "| case | hidden | what it must say | held | cold: command s | workflow s | runs | from cache | s a run | "
            "warm: command s | runs | loop: command s | runs |", "| --- " * 13 + "|"]
     for r in rows:
@@ -316,10 +347,10 @@ def write_doc(beam: str, rows: list, growth: list, baseline: list, rev: str, W, 
                            f"{res['verdict']} | {named} |")
     for r in rows:
         doc += ["", f"## `{r['case']}`: {', '.join(r['hidden']) or 'nothing'} hidden", "", "Cold:", ""]
-        doc += [f"- {line}" for line in summary(r["cold"])]
+        doc += [f"- {line}" for line in summary(r["cold"], truth_of(r["hidden"]))]
         if "loop" in r:
             doc += ["", f"With `{r['next_condition']}` made from the same hidden truth and added:", ""]
-            doc += [f"- {line}" for line in summary(r["loop"])]
+            doc += [f"- {line}" for line in summary(r["loop"], truth_of(r["hidden"]))]
     ref = next((r["cold"] for r in rows if r["case"] == "friction_020"), None)
     if ref is not None:
         planned_ref = W.runs_needed(len(CONDITIONS), n_eff, W.GRID_POINTS, 2)

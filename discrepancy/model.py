@@ -22,6 +22,7 @@ class Model:
         # what the runs cost (workflow.run's stages read the change): simulations run, and runs read back from
         # the cache (a run of an earlier case, or of this one's earlier stage), and the runs' own wall time
         self.cost = {"runs": 0, "from_cache": 0, "run_wall_s": 0.0}
+        self.failed: set[str] = set()             # config hashes whose run failed in this workflow
 
     def overrides(self, cond: Condition, effect_overrides: list[str] = ()) -> list[str]:
         over = cond.overrides()
@@ -44,9 +45,14 @@ class Model:
             cfgs.append(cfg)
             case = Case(h, dict(C.parse_override(o) for o in over), 0)
             jobs.append(Job(case, self.cache / h, label, (), str(self.base) if self.base else None))
-        unique = {j.case.name: j for j in jobs}
-        results = run_jobs(list(unique.values()), self.client, progress=self.progress)
+        # a configuration that failed once in this workflow fails again (the model is deterministic): not
+        # resubmitted by a later stage (a next-test run the checks' batch already failed cost it twice)
+        unique = {j.case.name: j for j in jobs if j.case.name not in self.failed}
+        results = run_jobs(list(unique.values()), self.client, progress=self.progress) if unique else []
         by_hash = dict(zip(unique, results))
+        by_hash.update({h: {"status": "failed", "failure": "failed earlier in this workflow"}
+                        for h in {j.case.name for j in jobs} - set(unique)})
+        self.failed.update(h for h, res in zip(unique, results) if res.get("status") != "ok")
         for res in results:
             if res.get("skipped") or res.get("reused_from"):
                 self.cost["from_cache"] += 1
