@@ -156,8 +156,10 @@ def truth_of(hidden: list[str]) -> dict:
     out = {}
     for h in hidden:
         k, v = C.parse_override(h)
-        if isinstance(v, (int, float)) and not isinstance(v, bool):
+        try:
             out[k] = float(v)
+        except ValueError:          # a switch (string.axial_law=hysteretic), not a value to hold an interval to
+            continue
     return out
 
 
@@ -335,8 +337,9 @@ def write_doc(beam: str, rows: list, growth: list, baseline: list, rev: str, W, 
         doc += ["", f"The budget (issue 47, item 1): a full-beam case cold in at most {BUDGET_S / 60:.0f} min. Measured: "
                     f"{', '.join(f'{s / 60:.1f}' for s in cold)} min: **{'met' if max(cold) <= BUDGET_S else 'not met'}**."]
     if baseline:
-        doc += ["", f"Side by side in the same run, cold on the same measured folder: the workflow of commit {rev} (before "
-                    "issue 47's speed-ups) and today's.", "",
+        doc += ["", f"Beside the baseline, cold on the same measured folder: the workflow of commit {rev} (before issue "
+                    "47's speed-ups: every other effect on its grid in the second stage, no merged batches, no early stop "
+                    "of the verifying runs) and today's, run by this script on this machine within the hour.", "",
                 "| case | code | command s | runs | verdict | named |", "| --- " * 6 + "|"]
         for name, old, today in baseline:
             for label, res in ((rev, old), ("today", today)):

@@ -532,7 +532,7 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
                                   f"(BIC) but leaves a significant gap (p = {p_after:.3g}); " + second["reason"])
     cost.mark("the verdict, with a second effect's stage where one is tried")
     # what the data cannot rule out on top of what was named (or of the model as it stands)
-    reference = {cn: {f: g["model"] for f, g in per.items()} for cn, per in gaps_after.items()}
+    reference = _model_features(gaps_after)
     offs = {e.name: e.off_value(model.config(conditions[0])) for e in effects}
     by_key = {e.key: e for e in effects}
     fixed = [o for key, p in parameters.items() if key in by_key for o in by_key[key].overrides(p["value"])]
@@ -582,12 +582,17 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
 SECOND_SCREEN_TOP = 2   # second-stage candidates calibrated by runs; the others keep the superposition's chi^2
 
 
+def _model_features(gaps: dict) -> dict:
+    """The model's side of a comparison ({condition: {feature: gap row}}): {condition: {feature: model value}}."""
+    return {cn: {f: g["model"] for f, g in per.items()} for cn, per in gaps.items()}
+
+
 def _second_starts(others, evaluated: dict, base: dict, first_gaps: dict, measured: dict, offs: dict) -> list:
     """Every other candidate on top of the first, read without runs: its first-stage runs added to the first at
     its value (``superposed_chi2``, as not_excluded reads them).  [(chi^2 least, effect, value there)], best
     first.  A least at the effect's off value starts from the grid point nearest to it instead (a start at the
     off value would be the first alone again)."""
-    reference = {cn: {f: g["model"] for f, g in per.items()} for cn, per in first_gaps.items()}
+    reference = _model_features(first_gaps)
     out = []
     for e in others:
         prof = superposed_chi2(e, evaluated[e.name], base, reference, measured)
