@@ -236,17 +236,11 @@ def test_change_outside_the_library_is_not_named_confidently(tmp_path, cache):
     assert res["verdict"] != "explained" and res["named_effect"] is None, (res["reason"], res["ranking"])
 
 
-# Known failure since model version 13 (issue 48), shown and not hidden: the workflow still names both effects
-# and recovers both values within the test's tolerance, but the string's 99 % interval misses the truth 0.04.
-# Fresh clones here, 23-24 December 2026: at a7998b6 the fit 0.03975 with the surrogate's interval 0.042-0.04425
-# (which excluded its own fit: the interval now always holds it); at 7f1c42d, after a change to the pretension's
-# top-up only, the fit 0.05475 and the interval 0.05325-0.057, the run at its high end chi2 122.8 against a bound
-# of 45.  A fit that moves by 0.015 with the settling's details, under an interval of +-0.002, says the workflow's
-# noise (the model's scatter from a run at a shorter step, discrepancy/null.py) misses the DEM's roughness along
-# the string's loss.  strict=False: it is run every time and reports XPASS when it passes again.
-@pytest.mark.xfail(reason="model version 13: the string loss's interval is narrower than the DEM's scatter along "
-                          "it (see the comment above)", strict=False)
-@pytest.mark.long        # 8 min 21 s of the suite's 25 min on a fresh clone here (22 December 2026)
+# A known failure from model version 13 (issue 48) until 24 December 2026: the string's 99 % interval missed the
+# truth 0.04 (fits of 0.03975 and 0.05475 on two commits, each under an interval of +-0.002).  It passes again
+# since the second stage reads the other effects by superposition and the verifying runs stop at a promised gain
+# of one unit of chi^2 (issue 47; xpassed on a fresh clone at b70969d, 185 s).
+@pytest.mark.long        # 185 s of the suite's 18.7 min on a fresh clone here (24 December 2026)
 def test_the_loop_closes_on_the_reduced_beam(tmp_path, cache):
     """Issue 34, item 4, on the DEM: a bead friction of 0.25 and a hysteretic string of loss factor 0.04
     hidden together, bending at 40 and 90 deg.  Over 4 mm of bending the string's tension moves by a few
