@@ -246,10 +246,10 @@ def test_the_loop_closes_on_the_reduced_beam(tmp_path, cache):
     hidden together, bending at 40 and 90 deg.  Over 4 mm of bending the string's tension moves by a few
     tenths of a newton, so so small a loss sits below the noise (at 0.2 the workflow names both from the
     bending alone, 0.248 and 0.1935, 22 December 2026): the workflow names the friction, lists the string's
-    loss as not excluded with a range that holds 0.04 (0-0.0885), and its next test is one the string
-    shows in (the tensile test, expected separation 549); that condition's data, made from the same hidden
-    truth and added to the measured folder, lead it to name both, each within 15 % of its span (0.2503
-    and 0.03975), the string's interval off its off value.  Three candidates (the friction, the string,
+    loss as not excluded with a range that holds 0.04 (0.01875-0.06375), and its next test is one the
+    string shows in (the tensile test, expected separation 340); that condition's data, made from the same
+    hidden truth and added to the measured folder, lead it to name both, each within 15 % of its span
+    (0.2473 and 0.0367, interval 0.033-0.0405: 24 December 2026), the string's interval off its off value.  Three candidates (the friction, the string,
     the edge radius) keep the suite's time; the first two conditions' grid runs are the hidden-effect
     tests' own, from the cache.  (With two, friction and string, the string's unexcluded range came out
     0-0.03975: the truth 0.04 a hair outside it, at the 99 % level.)"""
