@@ -25,6 +25,25 @@ from ccpj.cli import run_main  # noqa: E402
 from ccpj.io import write_json, write_text  # noqa: E402
 
 
+def runnable_effects(effects, conditions, model) -> list:
+    """The effects whose overrides load on every condition's configuration; each one left out is said in one
+    line (the hysteretic string needs the chain cord: a condition with string.model = tendon cannot run it)."""
+    from ccpj.errors import ConfigError
+    from sweep.runner import print_flush
+    kept = []
+    for e in effects:
+        try:
+            for c in conditions:
+                model.config(c, e.overrides(e.bounds[1]))
+        except ConfigError as exc:
+            print_flush(f"discrepancy: {e.name} left out: condition {c.name} cannot run it ({exc})")
+            continue
+        kept.append(e)
+    if not kept:
+        raise C.ConfigError("--effects: no candidate effect can run on these conditions (see the lines above)")
+    return kept
+
+
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv[:1] == ["import"]:
@@ -86,6 +105,7 @@ def main(argv=None) -> int:
         # every condition's configuration must load before anything runs
         for c in conditions:
             model.config(c)
+        effects = runnable_effects(effects, conditions, model)
         if args.next_test_conditions is not None and args.next_test_conditions < 0:
             raise C.ConfigError(f"--next-test-conditions = {args.next_test_conditions}: must be >= 0")
         result = W.run(conditions, effects, model, grid, print_flush, max_effects=args.max_effects,
