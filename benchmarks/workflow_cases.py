@@ -132,10 +132,7 @@ def workflow(measured: Path, out: Path, base: Path, cache: Path, effects: list[s
             r = subprocess.run(cmd, cwd=code, stdout=fh, stderr=subprocess.STDOUT, text=True)
         if r.returncode != 0:
             raise SystemExit(f"workflow_cases: the workflow failed on {measured}; see {out / 'workflow.log'}")
-        res = json.loads((out / "discrepancy.json").read_text())
-        res["command_wall_s"] = time.time() - t0
-        (out / "command_wall_s.txt").write_text(f"{res['command_wall_s']:.1f}\n")
-        return _fresh_runs(res, cache)
+        (out / "command_wall_s.txt").write_text(f"{time.time() - t0:.1f}\n")
     res = json.loads((out / "discrepancy.json").read_text())
     wall = out / "command_wall_s.txt"
     res["command_wall_s"] = float(wall.read_text()) if wall.is_file() else float("nan")

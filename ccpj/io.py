@@ -22,6 +22,12 @@ def git_commit(short: bool = False) -> str:
     return out or "unknown"
 
 
+def read_override_lines(path) -> list[str]:
+    """A file of configuration overrides, one ``key=value`` a line (an FE reference's dem_overrides.txt): its
+    non-blank lines, stripped."""
+    return [line.strip() for line in Path(path).read_text().splitlines() if line.strip()]
+
+
 def process_umask() -> int:
     """The process's umask, read without changing it (os.umask sets it to read it, which would let another
     thread's file be made with the wrong mode meanwhile)."""

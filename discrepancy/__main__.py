@@ -28,14 +28,13 @@ from ccpj.io import write_json, write_text  # noqa: E402
 def runnable_effects(effects, conditions, model) -> list:
     """The effects whose overrides load on every condition's configuration; each one left out is said in one
     line (the hysteretic string needs the chain cord: a condition with string.model = tendon cannot run it)."""
-    from ccpj.errors import ConfigError
     from sweep.runner import print_flush
     kept = []
     for e in effects:
         try:
             for c in conditions:
                 model.config(c, e.overrides(e.bounds[1]))
-        except ConfigError as exc:
+        except C.ConfigError as exc:
             print_flush(f"discrepancy: {e.name} left out: condition {c.name} cannot run it ({exc})")
             continue
         kept.append(e)

@@ -70,9 +70,9 @@ def write_open_fe_condition(stored: Path, folder: Path) -> None:
     """A condition folder from a stored open-FE run: its DEM configuration (dem_overrides.txt, the output keys
     left out: they are the model's, not the specimen's) and its curve (travel, force and phase only)."""
     from discrepancy.measured import conditions_toml
-    from ccpj.io import write_csv
-    lines = [x.strip() for x in (stored / "dem_overrides.txt").read_text().splitlines() if x.strip()]
-    settings = dict(C.parse_override(x) for x in lines if not x.startswith("output."))
+    from ccpj.io import read_override_lines, write_csv
+    settings = dict(C.parse_override(x) for x in read_override_lines(stored / "dem_overrides.txt")
+                    if not x.startswith("output."))
     write_text(folder / "conditions.toml", conditions_toml(settings))
     curve = pd.read_csv(stored / "curve.csv")[["displacement_mm", "force_N", "phase"]]
     write_csv(folder / "fe_curve.csv", curve)

@@ -609,8 +609,7 @@ def _second_starts(others, evaluated: dict, base: dict, first_gaps: dict, measur
 
 
 def _second_effect(conditions, others, model, measured, first, value, first_row, grid_points, n,
-                   must_be: str | None = None, null: dict | None = None, evaluated: dict | None = None,
-                   base: dict | None = None, first_gaps: dict | None = None) -> dict:
+                   must_be: str | None, null: dict | None, evaluated: dict, base: dict, first_gaps: dict) -> dict:
     """Forward selection, one step: the other candidates on top of the first at its value, ranked with k = 2
     against the first alone (k = 1), and named by the same rule: it must beat the first alone by MARGIN_NONE
     and the runner-up by MARGIN_RUNNER, and leave no significant gap; when the first did not beat its own
@@ -621,10 +620,10 @@ def _second_effect(conditions, others, model, measured, first, value, first_row,
     and ``first_gaps`` are the first stage's).  The SECOND_SCREEN_TOP best, ``must_be`` and any whose read
     chi^2 lies within MARGIN_RUNNER of the best calibrated one are calibrated by runs, each starting at its
     read least and refined as in the first stage; the rest are ranked by the superposition's chi^2, marked so.
-    Without the first stage's runs every other is calibrated on its grid."""
+    Where no other can be read so (no feature in common), every other is calibrated on its grid."""
     null_chi2 = null["refit"].get(first.name) if null else None
     offs = {e.name: e.off_value(model.config(conditions[0])) for e in others}
-    starts = _second_starts(others, evaluated, base, first_gaps, measured, offs) if evaluated is not None else []
+    starts = _second_starts(others, evaluated, base, first_gaps, measured, offs)
     by_name = {e.name: (s, v) for s, e, v in starts}
     rows, cand2, evaluated2, ran = [], {}, {}, set()
 

@@ -30,7 +30,7 @@ import pandas as pd  # noqa: E402
 
 from ccpj import config as C  # noqa: E402
 from ccpj import metrics as M  # noqa: E402
-from ccpj.io import save_figure, write_text  # noqa: E402
+from ccpj.io import read_override_lines, save_figure, write_text  # noqa: E402
 from ccpj.string_law import string_area  # noqa: E402
 from postprocess.metrics import curve_metrics  # noqa: E402
 
@@ -47,7 +47,7 @@ SECANT_TRAVEL_MM = 0.25          # the FE's first increment at its default --inc
 
 def read_fe(folder: Path) -> dict:
     curve = pd.read_csv(folder / "curve.csv")
-    over = [line.strip() for line in (folder / "dem_overrides.txt").read_text().splitlines() if line.strip()]
+    over = read_override_lines(folder / "dem_overrides.txt")
     cfg = C.load(None, over)
     c = M.Curve.from_arrays(curve["displacement_mm"] * 1e-3, curve["force_N"], curve["phase"], what=str(folder))
     model = json.loads((folder / "model.json").read_text())

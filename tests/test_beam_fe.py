@@ -9,6 +9,7 @@ import pytest
 from conftest import ROOT
 
 from ccpj import config as C
+from ccpj.io import read_override_lines
 
 SCRIPT = "fe_reference/beam/beam_fe.py"
 STORED = ROOT / "fe_reference" / "beam" / "results"
@@ -55,7 +56,7 @@ def check_folder(out):
     # friction takes energy, never gives it: the balance leaves a positive remainder over the cycle
     assert energy["at_the_end"]["friction_J"] > 0
     assert top["friction_J"] > 0
-    over = [line for line in (out / "dem_overrides.txt").read_text().splitlines() if line.strip()]
+    over = read_override_lines(out / "dem_overrides.txt")
     cfg = C.load(None, over)                                           # the DEM reads every line
     cost = json.loads((out / "cost.json").read_text())
     assert cost["wall_s"] > 0 and cost["nodes"] > 0
@@ -91,7 +92,7 @@ def test_bad_input_is_refused_naming_the_parameter(cli, tmp_path, args, key):
 # ------------------------------------------------------------------------- the DEM of the same beam (issue 41)
 def dem_of(tmp_path, angle, *extra):
     from conftest import run_cli
-    over = [line for line in (STORED / angle / "dem_overrides.txt").read_text().splitlines() if line.strip()]
+    over = read_override_lines(STORED / angle / "dem_overrides.txt")
     out = tmp_path / angle
     args = ["yade_scripts/run_test.py", "--out", out]
     for o in over + list(extra):
@@ -107,7 +108,7 @@ def fe_metrics(angle):
     from postprocess.metrics import curve_metrics
     from ccpj import metrics as M
     c = pd.read_csv(STORED / angle / "curve.csv")
-    over = [line for line in (STORED / angle / "dem_overrides.txt").read_text().splitlines() if line.strip()]
+    over = read_override_lines(STORED / angle / "dem_overrides.txt")
     curve = M.Curve.from_arrays(c["displacement_mm"] * 1e-3, c["force_N"], c["phase"])
     return curve_metrics(curve, C.load(None, over))
 
