@@ -181,12 +181,18 @@ def summary(res: dict, truth: dict | None = None) -> list[str]:
              f"{res['gap_norm_after']:.3g}"]
     for key, p in res["parameters"].items():
         iv = p.get("interval")
+        checks = "; ".join(f"run at its {side} end {e['value']:.4g}: chi^2 {e['chi2']:.3g} against {e['chi2_bound']:.3g}, "
+                           f"{e.get('reading', 'within' if e['within'] else 'outside')}"
+                           for side, e in p.get("check_runs", {}).items())
         lines.append(f"named `{key}` = {p['value']:.4g}" + (f", interval {iv[0]:.4g}-{iv[1]:.4g}" if iv else "")
-                     + _against_truth(key, p, truth))
+                     + (" (a profile over the other named key)" if "other_at" in p else "")
+                     + _against_truth(key, p, truth) + (f" ({checks})" if checks else ""))
     for t in res.get("tied_effects", []):
         iv = t.get("interval")
         lines.append(f"tied: `{t['key']}` = {t['value']:.4g}" + (f", interval {iv[0]:.4g}-{iv[1]:.4g}" if iv else "")
                      + _against_truth(t["key"], t, truth))
+    for name, why in (res.get("effects_left_out") or {}).items():
+        lines.append(f"left out: `{name}` ({why})")
     for x in res["not_excluded"]:
         lines.append(f"not excluded: `{x['name']}` {x['range'][0]:.4g}-{x['range'][1]:.4g} {x['unit']} "
                      f"(checked at {x['farthest']:.4g}: {'within' if x['check']['within'] else 'outside'})"
@@ -280,7 +286,7 @@ def main(argv=None) -> int:
             sub = root / ("growth_" + label.replace(" ", "_").replace(",", ""))
             print(f"workflow_cases: growth, friction_020 with {label}", flush=True)
             g = case("friction_020", sub, base, truth, conds, effects, loop=False, warm=False)
-            growth.append((label, len(conds), len(effects or EF.LIBRARY), g["cold"]))
+            growth.append((label, len(conds), len(g["cold"].get("effects") or effects or EF.LIBRARY), g["cold"]))
             print(f"  cold:", *summary(g["cold"]), sep="\n    ", flush=True)
     baseline = []
     if args.baseline != "none":
@@ -309,18 +315,23 @@ def main(argv=None) -> int:
 
 def write_doc(beam: str, rows: list, growth: list, baseline: list, rev: str, W, EF) -> None:
     n_eff = len(EF.LIBRARY)
+    ran = next((r["cold"].get("effects") for r in rows if r["cold"].get("effects")), None) or list(EF.LIBRARY)
     doc = [f"# The discrepancy workflow on hidden-effect cases ({beam} beam)", "",
            f"Written by `benchmarks/workflow_cases.py --beam {beam} --docs{' --growth' if growth else ''}` on "
            f"{time.strftime('%Y-%m-%d')}: {'the default 11-bead beam, 20 mm' if beam == 'full' else 'the reduced beam of the tests'}, "
            f"fast resolution, bending at 40 and 90 deg and 50 N, {REPEATS} repeats a condition with a "
            f"{NOISE:.0%} force scale and a load cell's 0.01 N, seed {SEED}; every effect of the library "
-           f"({n_eff}: {', '.join(EF.LIBRARY)}); two workers on this machine's two cores.", "",
+           f"({n_eff}: {', '.join(EF.LIBRARY)}; {len(ran)} run: "
+           + (", ".join(f"{k} left out, {v}" for k, v in (rows[0]["cold"].get("effects_left_out") or {}).items())
+              if rows else "") + "); two workers on this machine's two cores.", "",
            "**Cold**: the case's own empty cache. **Warm**: the same case again on the cache the cold run filled. "
            "**Loop**: the next test's condition made from the same hidden truth and added, on the same cache. "
            "The command's wall time includes the Dask cluster's start; the workflow's is what `discrepancy.json` "
            "records (`cost`). A named value whose interval misses the hidden truth is marked **outside**: the "
-           "intervals are the workflow's 99 % ones, and a second named effect's is taken with the first held at its "
-           "value (a conditional interval, narrower than a profile over both).", "",
+           "intervals are the workflow's 99 % ones; a named pair's are profiles over the other key "
+           "(discrepancy/pair.py). Each interval end is checked by a run: it *agrees* (chi^2 within half a delta of "
+           "the bound), *rejects the end* (the interval is too wide there) or *accepts the end* (too narrow there). "
+           "An effect whose key acts nowhere in the model is left out of the library's candidates, with why.", "",
            "| case | hidden | what it must say | held | cold: command s | workflow s | runs | from cache | s a run | "
            "warm: command s | runs | loop: command s | runs |", "| --- " * 13 + "|"]
     for r in rows:
@@ -353,14 +364,15 @@ def write_doc(beam: str, rows: list, growth: list, baseline: list, rev: str, W, 
             doc += [f"- {line}" for line in summary(r["loop"], truth_of(r["hidden"]))]
     ref = next((r["cold"] for r in rows if r["case"] == "friction_020"), None)
     if ref is not None:
-        planned_ref = W.runs_needed(len(CONDITIONS), n_eff, W.GRID_POINTS, 2)
+        planned_ref = W.runs_needed(len(CONDITIONS), len(ran), W.GRID_POINTS, 2)
         doc += ["", "## How the cost grows", "",
                 f"Measured rows ran here, cold. The *planned* rows are `workflow.runs_needed` (the most the first stage and "
                 f"a second effect's stage plan; the checks and the next test add a few a condition) and a wall time "
                 f"scaled from `friction_020`'s measured cold one ({ref['command_wall_s']:.0f} s for {planned_ref} planned "
-                f"runs) by the planned runs: an estimate, not a measurement (the library holds {n_eff} effects).", "",
+                f"runs) by the planned runs: an estimate, not a measurement (the library holds {n_eff} effects, of which "
+                f"{len(ran)} act in this model).", "",
                 "| effects | conditions | how | command s | runs | planned runs |", "| --- " * 6 + "|"]
-        measured_rows = [(n_eff, len(CONDITIONS), ref)] + [(g[2], g[1], g[3]) for g in growth]
+        measured_rows = [(len(ran), len(CONDITIONS), ref)] + [(g[2], g[1], g[3]) for g in growth]
         for k, nc, res in sorted(measured_rows, key=lambda t: (t[1], t[0])):
             doc.append(f"| {k} | {nc} | measured | {res['command_wall_s']:.0f} | {res['cost']['runs']} | "
                        f"{W.runs_needed(nc, k, W.GRID_POINTS, 2)} |")

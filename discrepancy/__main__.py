@@ -25,22 +25,33 @@ from ccpj.cli import run_main  # noqa: E402
 from ccpj.io import write_json, write_text  # noqa: E402
 
 
-def runnable_effects(effects, conditions, model) -> list:
-    """The effects whose overrides load on every condition's configuration; each one left out is said in one
-    line (the hysteretic string needs the chain cord: a condition with string.model = tendon cannot run it)."""
+def runnable_effects(effects, conditions, model) -> tuple[list, dict]:
+    """The effects whose overrides load on every condition's configuration and whose key acts in its model; each
+    one left out is said in one line (the hysteretic string needs the chain cord: a condition with string.model =
+    tendon cannot run it; the bores' friction acts nowhere without numerics.bore_shear_spring = true).
+    Returns (the effects kept, {name: why} of those left out)."""
     from sweep.runner import print_flush
-    kept = []
+    kept, left_out = [], {}
     for e in effects:
-        try:
-            for c in conditions:
+        why = None
+        for c in conditions:
+            try:
                 model.config(c, e.overrides(e.bounds[1]))
-        except C.ConfigError as exc:
-            print_flush(f"discrepancy: {e.name} left out: condition {c.name} cannot run it ({exc})")
+            except C.ConfigError as exc:
+                why = f"condition {c.name} cannot run it ({exc})"
+                break
+            inert = e.inert_on(model.config(c))
+            if inert:
+                why = f"condition {c.name}: {inert}; every value would give the same model"
+                break
+        if why:
+            print_flush(f"discrepancy: {e.name} left out: {why}")
+            left_out[e.name] = why
             continue
         kept.append(e)
     if not kept:
         raise C.ConfigError("--effects: no candidate effect can run on these conditions (see the lines above)")
-    return kept
+    return kept, left_out
 
 
 def main(argv=None) -> int:
@@ -104,7 +115,7 @@ def main(argv=None) -> int:
         # every condition's configuration must load before anything runs
         for c in conditions:
             model.config(c)
-        effects = runnable_effects(effects, conditions, model)
+        effects, left_out = runnable_effects(effects, conditions, model)
         if args.next_test_conditions is not None and args.next_test_conditions < 0:
             raise C.ConfigError(f"--next-test-conditions = {args.next_test_conditions}: must be >= 0")
         result = W.run(conditions, effects, model, grid, print_flush, max_effects=args.max_effects,
@@ -116,6 +127,7 @@ def main(argv=None) -> int:
     result["grid_points"] = grid
     result["max_effects"] = args.max_effects
     result["effects"] = [e.name for e in effects]
+    result["effects_left_out"] = left_out
     result["measured_folder"] = str(args.measured)
     result["conditions"] = {c.name: {"settings": c.settings, "curves": c.curve_files,
                                      "summary": sorted(c.summary)} for c in conditions}

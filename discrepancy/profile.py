@@ -60,36 +60,51 @@ def _surrogate(effect, evaluated: list, measured: dict) -> tuple[float, float]:
     return float(f"{v[j]:.4g}"), float(total[j])
 
 
-def _prediction_table(effect, evaluated: list, measured: dict):
-    """A candidate's predictions along its key, as arrays: rows are the (condition, feature) pairs its
-    runs all have, columns the surrogate's DENSE points and the runs themselves.  Returns (keys,
-    predictions, sigmas, weights) or None when fewer than two runs gave features.  The sigma of each
-    entry is features.compare's (the measured sigma and the model's reproducibility in quadrature):
-    what chi^2 would divide by, whatever the measured value.
+def axis_interpolant(effect, evaluated: list, measured: dict):
+    """A candidate's runs along its key as functions of the key: (keys, predict, runs), or None when fewer than
+    two runs gave features.  ``keys``: the (condition, feature) pairs its runs all have; ``predict(values)``: an
+    array (keys, len(values)) of each feature interpolated in the key (log of it for a modulus) by a
+    shape-preserving cubic (PCHIP) through the runs: a response with a knee (a joint that starts to slide) is
+    followed without the overshoot of a global polynomial; nan where two runs share a value.  ``runs``: the runs
+    that gave features, [(value, {condition: features})] sorted by value.
 
-    ``evaluated``: [(value, {condition: features or None})].  Each feature of each condition is
-    interpolated in the key (log of it for a modulus) by a shape-preserving cubic (PCHIP) through the
-    runs that have it: a response with a knee (a joint that starts to slide) is followed without the
-    overshoot of a global polynomial.  Two runs at one value leave the dense points nan."""
+    ``evaluated``: [(value, {condition: features or None})]."""
     from scipy.interpolate import PchipInterpolator
     ok = sorted(((v, f) for v, f in evaluated if all(x is not None for x in f.values())), key=lambda t: t[0])
     if len(ok) < 2:
         return None
     us = np.array([_u(effect, v) for v, _ in ok])
-    dense_u = np.array([_u(effect, v) for v in _dense_values(effect)])
-    keys, rows, sig, w = [], [], [], []
+    distinct = len(set(us)) == len(us)
+    keys, curves = [], []
     for cname in ok[0][1]:
         for name in measured[cname]:
             ys = [f[cname].get(name) for _, f in ok]
             if any(y is None for y in ys):
                 continue
-            dense = PchipInterpolator(us, ys)(dense_u) if len(set(us)) == len(us) else np.full(DENSE, np.nan)
-            pred = np.concatenate([dense, ys])
             keys.append((cname, name))
-            rows.append(pred)
-            sig.append(total_sigma(measured[cname][name], pred))
-            w.append(FEATURES[name].weight)
-    return keys, np.array(rows), np.array(sig), np.array(w)
+            curves.append(PchipInterpolator(us, ys) if distinct else None)
+
+    def predict(values) -> np.ndarray:
+        u = np.array([_u(effect, v) for v in values])
+        return np.array([c(u) if c is not None else np.full(len(u), np.nan) for c in curves]).reshape(len(keys), len(u))
+    return keys, predict, ok
+
+
+def _prediction_table(effect, evaluated: list, measured: dict):
+    """A candidate's predictions along its key, as arrays: rows are the (condition, feature) pairs its
+    runs all have (``axis_interpolant``), columns the surrogate's DENSE points and the runs themselves.
+    Returns (keys, predictions, sigmas, weights) or None when fewer than two runs gave features.  The sigma
+    of each entry is features.compare's (the measured sigma and the model's reproducibility in quadrature):
+    what chi^2 would divide by, whatever the measured value."""
+    axis = axis_interpolant(effect, evaluated, measured)
+    if axis is None:
+        return None
+    keys, predict, ok = axis
+    runs = np.array([[f[c][name] for _, f in ok] for c, name in keys], dtype=float)
+    pred = np.concatenate([predict(_dense_values(effect)), runs], axis=1)
+    sig = np.array([total_sigma(measured[c][name], row) for (c, name), row in zip(keys, pred)])
+    w = np.array([FEATURES[name].weight for _, name in keys])
+    return keys, pred, sig, w
 
 
 def keyed_chi2(keys: list, z: np.ndarray, w: np.ndarray, sigma: np.ndarray, measured: dict) -> np.ndarray:
@@ -166,25 +181,37 @@ def _interval_ends(iv: dict) -> list:
     return [(side, x) for side, x in zip(("low", "high"), iv["interval"]) if side not in iv["open_at"]]
 
 
-def check_interval_points(effect, iv: dict, conditions, fixed: list[str]) -> list:
-    """The (condition, overrides) runs ``check_interval`` reads."""
-    return [(c, fixed + effect.overrides(x)) for _, x in _interval_ends(iv) for c in conditions]
+def _fixed_at(fixed, side: str) -> list[str]:
+    """The overrides an interval's end is checked on top of: one list for both ends, or {side: list} (a pair's
+    profile puts the other key at its own best for each end: discrepancy/pair.py)."""
+    return list(fixed[side]) if isinstance(fixed, dict) else list(fixed)
 
 
-def check_interval(effect, iv: dict, conditions, model, measured, fixed: list[str], label: str) -> dict:
+def check_interval_points(effect, iv: dict, conditions, fixed) -> list:
+    """The (condition, overrides) runs ``check_interval`` reads; ``fixed``: a list, or {side: list}."""
+    return [(c, _fixed_at(fixed, side) + effect.overrides(x)) for side, x in _interval_ends(iv) for c in conditions]
+
+
+def check_interval(effect, iv: dict, conditions, model, measured, fixed, label: str) -> dict:
     """Runs at the interval's inner ends (an end at a bound needs none): their chi^2 against the
-    surrogate's least + delta.  ``within`` is True when the run agrees that the end is (about) where the
-    data start to reject the value: its chi^2 at most 1.5 delta above the least."""
+    surrogate's least + delta.  ``within`` is True when the run does not reject the end: its chi^2 at most
+    1.5 delta above the least.  ``reading``: where the run puts the end against the surrogate's, both ways:
+    "agrees" (chi^2 within half a delta of the bound), "rejects the end" (above it: the interval is too wide
+    there), "accepts the end" (below it: the data may accept values beyond; a run below the least itself
+    says the surrogate's least is not the model's)."""
     ends = _interval_ends(iv)
     if not ends:
         return {}
     feats = model.evaluate(check_interval_points(effect, iv, conditions, fixed), label)
     out, it = {}, iter(feats)
+    lo, delta = iv["chi2_min_surrogate"], iv["delta_chi2"]
     for side, x in ends:
         fc = {c.name: next(it) for c in conditions}
         s = _chi2_of(fc, measured)
-        out[side] = {"value": x, "chi2": s, "chi2_bound": iv["chi2_min_surrogate"] + iv["delta_chi2"],
-                     "within": bool(math.isfinite(s) and s - iv["chi2_min_surrogate"] <= 1.5 * iv["delta_chi2"])}
+        reading = ("failed" if not math.isfinite(s) else "agrees" if abs(s - (lo + delta)) <= 0.5 * delta
+                   else "rejects the end" if s > lo + delta else "accepts the end")
+        out[side] = {"value": x, "chi2": s, "chi2_bound": lo + delta, "reading": reading,
+                     "within": bool(math.isfinite(s) and s - lo <= 1.5 * delta)}
     return out
 
 

@@ -146,7 +146,9 @@ def write_report(result: dict, conditions, model, out: Path) -> Path:
                      f"(BIC {t['bic_behind_leader']:.3g} behind the leader; not applied: nothing is named)</p>")
     for key, p in result["parameters"].items():
         iv = (f"; the data cannot reject {p['interval'][0]:.4g} to {p['interval'][1]:.4g} at {p['level']:.0%}"
-              + "".join(f", run at {e['value']:.4g}: chi2 {e['chi2']:.3g} ({'agrees' if e['within'] else 'does not agree'})"
+              + (" (with the other named key at its best for each value)" if "other_at" in p else "")
+              + "".join(f", run at {e['value']:.4g}: chi2 {e['chi2']:.3g} against the bound {e['chi2_bound']:.3g} "
+                        f"({e.get('reading', 'agrees' if e['within'] else 'does not agree')})"
                         for e in p.get("check_runs", {}).values())
               + ("; the surrogate between the runs rejects the calibrated value itself, so the interval is "
                  "stretched to it and is not the model's" if p.get("surrogate_rejects_value") else "")) \
@@ -164,6 +166,10 @@ def write_report(result: dict, conditions, model, out: Path) -> Path:
         parts.append("<h2>Not excluded by these data</h2><p>Effects that, added on top of the model above at a value "
                      "away from their off value, keep the fit within the noise (the values its chi2 cannot reject "
                      f"at {listed[0]['level']:.0%}):</p><ul>{rows}</ul>")
+    left_out = result.get("effects_left_out") or {}
+    if left_out:
+        parts.append("<h2>Candidates left out</h2><ul>" + "".join(
+            f"<li><b>{html.escape(k)}</b>: {html.escape(v)}</li>" for k, v in left_out.items()) + "</ul>")
     parts.append(_next_test_section(result, out))
     parts.append("<h2>Ranking (BIC = chi2 + k ln n)</h2>" + _ranking_table(result["ranking"]))
     if "second_stage" in result:

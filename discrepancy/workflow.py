@@ -10,19 +10,8 @@ interval and the effects not ruled out are read in profile.py.
    (``leading_effect_test``); both read their p values off noise draws of
    the model itself with noise of the measured kind (``null_draws``,
    discrepancy/null.py), as does the test of a fit's remaining gap.
-2. Calibrate each candidate effect within its bounds with few runs: the model
-   at GRID_POINTS values of its key (ends and middle; log-spaced for a
-   modulus), for every condition, plus the model as it stands (the effect's
-   off value).  A grid value whose runs fail (the beam cannot hold it: a
-   seating gap the full beam sags under at rest) is halved towards the
-   nearest value that ran, FEASIBLE_HALVINGS times, so that a candidate is
-   not judged by its off value alone.  Each feature interpolated in the key by a
-   polynomial through those runs (the surrogate); the key's value that
-   minimises chi^2 on the surrogate; a verifying run there, which joins the
-   surrogate, REFINE times for the REFINE_TOP candidates whose surrogate
-   promises the least chi^2, while it promises REFINE_GAIN below the best run (a bisection
-   towards the best run when the surrogate proposes a value already run).  A
-   candidate's calibrated value is its run with the least chi^2.
+2. Calibrate each candidate effect within its bounds with few runs along its key
+   (calibration.py: a grid, a surrogate through the runs, verifying runs at its least).
 3. Rank by BIC = chi^2 + k ln n (k = 1 calibrated parameter per effect,
    0 for "no effect").  BIC, not AIC: the measured sets are small and the
    question is which single effect, so the stronger penalty for a parameter
@@ -39,21 +28,14 @@ interval and the effects not ruled out are read in profile.py.
    them.  Otherwise the verdict is "unexplained" and nothing is named.
    The pattern across features and conditions is what separates the
    candidates: each one's chi^2 sums every feature of every condition.
-4. A second effect, by forward selection (``max_effects`` 2, the default):
-   when the best single effect beats "no effect" by MARGIN_NONE but leaves
-   a significant gap, every other candidate is read on top of it at its
-   calibrated value by superposition of its first-stage runs (no runs, as
-   not_excluded reads them); the SECOND_SCREEN_TOP best, and any read within
-   MARGIN_RUNNER of the best calibrated, are calibrated as in 2 from their
-   read least, the rest keep the read chi^2; ranked with k = 2 against the
-   first alone (k = 1).  The second is named by the same rule: it beats the first alone
-   by MARGIN_NONE and its own runner-up by MARGIN_RUNNER, and the gap with
-   both is no longer significant.  A first that did not beat its runner-up
-   by MARGIN_RUNNER may still be half of a pair; the second must then be
-   that runner-up, so that the ambiguity is settled by naming both.  The
-   first is then calibrated again with the second in place (alone, it took
-   up part of the second's share).  Otherwise the verdict stays
-   "unexplained" and the json keeps the second stage's ranking.  Greedy
+4. A second effect, by forward selection (``max_effects`` 2, the default;
+   pair.py): when the best single effect beats "no effect" by MARGIN_NONE but
+   leaves a significant gap, the other candidates are read on top of it by
+   superposition, those in reach are calibrated by runs, ranked with k = 2
+   against the first alone (k = 1) and named by the same rule.  A first that
+   did not beat its runner-up by MARGIN_RUNNER may still be half of a pair;
+   the second must then be that runner-up.  A named pair is refined
+   together and each value's interval is a profile over the other.  Greedy
    (the first is not re-chosen) and one step: a third effect is not tried.
 """
 from __future__ import annotations
@@ -62,42 +44,16 @@ import math
 import time
 
 import numpy as np
-from scipy import stats
 
 from ccpj.cli import SimulationError
 from discrepancy import null as NULL
+from discrepancy.calibration import (FEASIBLE_HALVINGS, GRID_POINTS, MARGIN_NONE, MARGIN_RUNNER, REFINE,
+                                     REFINE_TOP, _calibrate, _grid_points, _lead, _model_features, _parameter, _ranked,
+                                     _short_lead, drawn_p, significant)
 from discrepancy.features import FEATURES, chi2, compare, gap_norm, measured_features, total_sigma
-from discrepancy.profile import (ALPHA, _candidate_null, _chi2_of, _prediction_table, _ran, _u, check_interval,
-                                 check_interval_points, check_not_excluded_points,
-                                 check_not_excluded, interval, keyed_chi2, not_excluded, superposed_chi2,
-                                 surrogate_best, surrogate_chi2)
-
-GRID_POINTS = 3
-REFINE = 3             # verifying runs at the surrogate's minimum, each one refitting the surrogate
-REFINE_TOP = 2         # ... for the leading candidates only (the others cannot win)
-REFINE_GAIN = 1.0      # ... while the surrogate promises at least this much chi^2 below the best run: one unit,
-                       # a sixth of the runner-up margin and of the 99 % interval's rise (chi^2_1: 6.63)
-FEASIBLE_HALVINGS = 2  # rounds of halving a failed grid value towards the values that ran
-MARGIN_NONE = 10.0
-MARGIN_RUNNER = 6.0
-
-
-def significant(gaps: dict, null_chi2: np.ndarray | None = None) -> tuple[bool, float]:
-    """Is the gap more than noise?  p from ``null_chi2`` (the chi^2 of noise draws, discrepancy/null.py:
-    a fit's remaining gap against the same fit to noise of the measured kind) when given, else from the
-    chi^2 table with n = sum w degrees of freedom."""
-    s, n = chi2(gaps)
-    if null_chi2 is not None:
-        p = drawn_p(null_chi2, s)
-    else:
-        p = float(stats.chi2.sf(s, n)) if n > 0 else 1.0
-    return p < ALPHA, p
-
-
-def drawn_p(null: np.ndarray, observed: float) -> float:
-    """The p value of ``observed`` against draws of its null: (1 + #{draw >= observed}) / (1 + draws)."""
-    return float((1 + np.sum(null >= observed)) / (1 + len(null)))
-
+from discrepancy.pair import SECOND_SCREEN_TOP, second_effect
+from discrepancy.profile import (ALPHA, _candidate_null, _prediction_table, check_interval, check_interval_points,
+                                 check_not_excluded, check_not_excluded_points, interval, keyed_chi2, not_excluded)
 
 LR_DRAWS = 400         # noise draws of the model as it stands, for the null distribution of the gap test
 LR_SEED = 20261221
@@ -168,68 +124,20 @@ def own_effect_test(null: dict, name: str, drop: float) -> dict:
     return {"lambda": lam, "p_value": drawn_p(own, lam) if own is not None else 1.0, "draws": null["draws"]}
 
 
-def _best_run_chi2(evaluated: list, measured: dict) -> float:
-    return min((_chi2_of(f, measured) for _, f in evaluated), default=float("inf"))
-
-
-def _propose(effect, evaluated: list, measured: dict) -> float | None:
-    """The next value to run: the surrogate's minimum, or, when that was run already, the midpoint
-    between the best run and its better neighbour (a bisection towards the minimum)."""
-    v = surrogate_best(effect, evaluated, measured)
-    done = sorted(x for x, _ in evaluated)
-    span = _u(effect, effect.bounds[1]) - _u(effect, effect.bounds[0])
-    if math.isfinite(v) and all(abs(_u(effect, v) - _u(effect, x)) > 0.01 * span for x in done):
-        return v
-    scored = sorted(evaluated, key=lambda t: _chi2_of(t[1], measured))
-    best = scored[0][0]
-    i = done.index(best)
-    neigh = [done[j] for j in (i - 1, i + 1) if 0 <= j < len(done)]
-    if not neigh:
-        return None
-    by_chi = {x: _chi2_of(f, measured) for x, f in evaluated}
-    other = min(neigh, key=lambda x: by_chi[x])
-    mid_u = 0.5 * (_u(effect, best) + _u(effect, other))
-    mid = float(f"{(math.exp(mid_u) if effect.log_scale else mid_u):.4g}")
-    if any(abs(_u(effect, mid) - _u(effect, x)) <= 0.002 * span for x in done):
-        return None
-    return mid
-
-
-def _toward_feasible(effect, evaluated: list) -> list[float]:
-    """Values to run in place of grid values whose runs failed: for each failed value next to the values
-    that ran (no other failed value between), the midpoint between it and the nearest value that ran, on
-    the effect's calibration scale.  Empty when nothing ran or nothing failed."""
-    ran = [_u(effect, v) for v, f in evaluated if _ran(f)]
-    failed = [_u(effect, v) for v, f in evaluated if not _ran(f)]
-    if not ran:
-        return []
-    done = [_u(effect, v) for v, _ in evaluated]
-    span = _u(effect, effect.bounds[1]) - _u(effect, effect.bounds[0])
-    out = []
-    for u in failed:
-        near = min(ran, key=lambda r: abs(r - u))
-        if any(min(near, u) < w < max(near, u) for w in failed):
-            continue
-        mid_u = 0.5 * (u + near)
-        mid = float(f"{(math.exp(mid_u) if effect.log_scale else mid_u):.4g}")
-        if all(abs(_u(effect, mid) - x) > 0.002 * span for x in done + [_u(effect, m) for m in out]):
-            out.append(mid)
-    return out
-
 
 def runs_needed(n_conditions: int, n_effects: int, grid_points: int, max_effects: int = 1) -> int:
     """Model runs planned: the model as it stands and its scatter run, every candidate's grid and the leaders' verifying runs;
-    with a second effect, the screened others' runs on top of the first (``_second_effect``), and the first's
-    calibration again with the second in place."""
+    with a second effect, the screened others' runs on top of the first and the pair's runs together
+    (discrepancy/pair.py)."""
     def stage(k: int) -> int:
         return grid_points * k + REFINE * min(REFINE_TOP, k)
     one = n_conditions * (2 + stage(n_effects))      # + the model's scatter run (discrepancy/null.py)
     if max_effects < 2 or n_effects < 2:
         return one
     # the second stage runs SECOND_SCREEN_TOP others from one start each (more when the superposition puts
-    # another within the runner-up margin), then the first again from its value with the second in place
+    # another within reach), each refined, then up to REFINE runs of the pair together
     top = min(SECOND_SCREEN_TOP, n_effects - 1)
-    return one + n_conditions * (1 + top + REFINE * min(REFINE_TOP, top) + 2 + REFINE)
+    return one + n_conditions * (top + REFINE * min(REFINE_TOP, top) + REFINE)
 
 
 def _with_model_scatter(conditions, model, measured: dict, along: list = ()) -> tuple[dict, int]:
@@ -249,114 +157,6 @@ def _with_model_scatter(conditions, model, measured: dict, along: list = ()) -> 
                                   f"failed for condition {c.name}, so its scatter is unknown; see {model.cache}")
         out[c.name] = NULL.with_model_scatter(measured[c.name], NULL.model_scatter(f0, f1))
     return out, len(conditions)
-
-
-def _grid_points(conditions, effects, model, fixed: list[str], grid_points: int, grids: dict | None = None):
-    """Each candidate's off value, its grid (``grids`` in place of the grid of ``grid_points`` where given; the off
-    value left out: it is the model with ``fixed`` alone) and the (condition, overrides) runs of those grids."""
-    offs = {e.name: e.off_value(model.config(conditions[0])) for e in effects}
-    grids = {e.name: [v for v in (grids or {}).get(e.name, e.grid(grid_points)) if abs(v - offs[e.name]) > 1e-12]
-             for e in effects}
-    return offs, grids, [(c, fixed + e.overrides(v)) for e in effects for v in grids[e.name] for c in conditions]
-
-
-def _calibrate(conditions, effects, model, measured: dict, fixed: list[str], grid_points: int,
-               label: str, null_chi2: np.ndarray | None = None, grids: dict | None = None) -> tuple[list, list, dict]:
-    """Calibrate every candidate on top of the ``fixed`` overrides (none, or a first effect at its value);
-    ``grids``: {name: values} to start from in place of each effect's grid of ``grid_points`` (a second stage
-    starts where the superposition puts each candidate's least chi^2).
-
-    Returns the features of the model with ``fixed`` alone per condition (None where a run failed),
-    a ranking row per candidate (its chi^2; the caller adds the BIC), {name: (effect, value, gaps)}
-    of the candidates that ran, and every candidate's runs {name: [(value, {condition: features})]}
-    (what its surrogate is made of: the gap test of ``leading_effect_test`` refits it to noise draws)."""
-    # the model with `fixed` alone and every candidate's grid in one batch: both cores stay busy.
-    # A grid point at the effect's off value is that model, which runs anyway (string_hysteresis at 0:
-    # a configuration of another hash, the same model bit for bit)
-    offs, grids, points = _grid_points(conditions, effects, model, fixed, grid_points, grids)
-    every = model.evaluate([(c, list(fixed)) for c in conditions] + points, label)
-    base, feats = every[:len(conditions)], iter(every[len(conditions):])
-    ranking, candidates = [], {}
-    evaluated = {e.name: [] for e in effects}        # effect -> [(value, {condition: features})]
-    base_by_cond = {c.name: f for c, f in zip(conditions, base)}
-    for e in effects:
-        for v in grids[e.name]:
-            evaluated[e.name].append((v, {c.name: next(feats) for c in conditions}))
-        # the model with `fixed` alone is the point of every axis at the effect's off value: free, and
-        # often the run nearest the truth
-        off = offs[e.name]
-        if all(abs(off - v) > 1e-12 for v, _ in evaluated[e.name]):
-            evaluated[e.name].append((off, dict(base_by_cond)))
-
-    def run_values(pairs, what):
-        """Each (effect, value) for every condition, in one batch, into ``evaluated``."""
-        vf = iter(model.evaluate([(c, fixed + e.overrides(v)) for e, v in pairs for c in conditions],
-                                 label.split("+")[0] + " " + what))
-        for e, v in pairs:
-            evaluated[e.name].append((v, {c.name: next(vf) for c in conditions}))
-
-    # a grid value the beam cannot hold says nothing of the values between it and those that ran
-    for _ in range(FEASIBLE_HALVINGS if effects else 0):
-        retry = [(e, v) for e in effects for v in _toward_feasible(e, evaluated[e.name])]
-        if not retry:
-            break
-        run_values(retry, "feasible")
-    # refinement: the leading candidates get a verifying run at the surrogate's minimum, REFINE times
-    for _ in range(REFINE if effects else 0):
-        lead = sorted(effects, key=lambda e: surrogate_chi2(e, evaluated[e.name], measured))[:REFINE_TOP]
-        # a leader whose surrogate promises less than REFINE_GAIN below its best run has converged: a verifying
-        # run could not move its chi^2 by what the verdict reads (each round is a batch of its own that waits on
-        # the last; issue 47: a full-beam case in 15 min)
-        lead = [e for e in lead if _best_run_chi2(evaluated[e.name], measured)
-                - surrogate_chi2(e, evaluated[e.name], measured) >= REFINE_GAIN]
-        proposals = [(e, _propose(e, evaluated[e.name], measured)) for e in lead]
-        proposals = [(e, v) for e, v in proposals if v is not None]
-        if not proposals:
-            break
-        run_values(proposals, "verify")
-    for e in effects:
-        runs_used = len(conditions) * len(evaluated[e.name])
-        scored = [(v, f) for v, f in evaluated[e.name] if math.isfinite(_chi2_of(f, measured))]
-        if not scored:
-            ranking.append({"name": e.name, "parameters": {}, "chi2": float("inf"),
-                            "gap_norm": float("nan"), "runs": runs_used, "note": "every run failed"})
-            continue
-        value, f = min(scored, key=lambda t: _chi2_of(t[1], measured))
-        gaps = {cn: compare(measured[cn], x) for cn, x in f.items()}
-        s = chi2(gaps)[0]
-        candidates[e.name] = (e, value, gaps)
-        ranking.append({"name": e.name, "parameters": {e.key: {"value": value, "unit": e.unit}},
-                        "chi2": s, "gap_norm": gap_norm(gaps),
-                        "runs": runs_used, "values_run": sorted(v for v, _ in evaluated[e.name]),
-                        "p_value": significant(gaps, null_chi2)[1]})
-    return base, ranking, candidates, evaluated
-
-
-def _ranked(reference: list, rows: list, k: int, n: float) -> list:
-    """Reference rows (their own k, 0 if unsaid) and candidate rows with k parameters, by BIC =
-    chi^2 + k ln n."""
-    out = [{**r, "bic": r["chi2"] + r.get("k", 0) * math.log(max(n, 1.0))} for r in reference]
-    out += [{**r, "k": k, "bic": r["chi2"] + k * math.log(max(n, 1.0))} for r in rows]
-    out.sort(key=lambda r: r["bic"])
-    for r in out:
-        r["parsimony_criterion"] = "BIC"
-    return out
-
-
-def _lead(ranking: list, reference: str) -> tuple[dict | None, float, float]:
-    """The best candidate of a ranking and its BIC margins over the reference row and the runner-up."""
-    ref = next(r["bic"] for r in ranking if r["name"] == reference)
-    top = [r for r in ranking if r["name"] != reference]
-    if not top or not math.isfinite(top[0]["bic"]):
-        return None, 0.0, 0.0
-    runner = top[1]["bic"] if len(top) > 1 else float("inf")
-    return top[0], ref - top[0]["bic"], runner - top[0]["bic"]
-
-
-def _short_lead(name: str, reference: str, d_ref: float, d_runner: float) -> str:
-    """Why a leader is not named: its BIC margins against what they must reach."""
-    return (f"{name} leads by {d_ref:.3g} over {reference} and {d_runner:.3g} over the runner-up "
-            f"(BIC; {MARGIN_NONE:g} and {MARGIN_RUNNER:g} required)")
 
 
 def _tied(ranking: list, leader: dict, candidates: dict, evaluated: dict, measured: dict, null: dict,
@@ -405,10 +205,6 @@ class StageCost:
     def table(self) -> dict:
         total = {k: sum(r[k] for r in self.rows) for k in ("runs", "from_cache", "run_wall_s")}
         return {"stages": self.rows, "wall_s": round(time.time() - self.t0, 2), **total}
-
-
-def _parameter(effect, value) -> dict:
-    return {effect.key: {"value": value, "unit": effect.unit, "effect": effect.name, "bounds": list(effect.bounds)}}
 
 
 def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=print, max_effects: int = 2,
@@ -517,7 +313,7 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
                 if max_effects >= 2 and others:
                     progress(f"discrepancy: {first.name} = {value:.4g} leaves a significant gap (p = {p_after:.3g}): "
                              f"a second effect on top of it, {len(others)} candidate(s)")
-                    second = _second_effect(conditions, others, model, measured, first, value, best_r,
+                    second = second_effect(conditions, others, model, measured, first, value, best_r,
                                             grid_points, n, runner_name, null, evaluated, base_by_cond, gaps1)
                     result["second_stage"] = second["stage"]
                     reason += "; " + second["reason"]
@@ -577,119 +373,3 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
     result["shrink"] = 1.0 - after / before if before > 0 else 0.0
     result["candidates"] = {k: (v[0].name, v[1]) for k, v in candidates.items()}
     return result
-
-
-SECOND_SCREEN_TOP = 2   # second-stage candidates calibrated by runs; the others keep the superposition's chi^2
-
-
-def _model_features(gaps: dict) -> dict:
-    """The model's side of a comparison ({condition: {feature: gap row}}): {condition: {feature: model value}}."""
-    return {cn: {f: g["model"] for f, g in per.items()} for cn, per in gaps.items()}
-
-
-def _second_starts(others, evaluated: dict, base: dict, first_gaps: dict, measured: dict, offs: dict) -> list:
-    """Every other candidate on top of the first, read without runs: its first-stage runs added to the first at
-    its value (``superposed_chi2``, as not_excluded reads them).  [(chi^2 least, effect, value there)], best
-    first.  A least at the effect's off value starts from the grid point nearest to it instead (a start at the
-    off value would be the first alone again)."""
-    reference = _model_features(first_gaps)
-    out = []
-    for e in others:
-        prof = superposed_chi2(e, evaluated[e.name], base, reference, measured)
-        if prof is None:
-            continue
-        v, total = prof
-        j = int(np.argmin(total))
-        start = float(f"{v[j]:.4g}")
-        if abs(_u(e, start) - _u(e, offs[e.name])) < 1e-9:
-            start = min((x for x in e.grid(GRID_POINTS) if abs(x - offs[e.name]) > 1e-12),
-                        key=lambda x: abs(_u(e, x) - _u(e, offs[e.name])))
-        out.append((float(total[j]), e, start))
-    return sorted(out, key=lambda t: t[0])
-
-
-def _second_effect(conditions, others, model, measured, first, value, first_row, grid_points, n,
-                   must_be: str | None, null: dict | None, evaluated: dict, base: dict, first_gaps: dict) -> dict:
-    """Forward selection, one step: the other candidates on top of the first at its value, ranked with k = 2
-    against the first alone (k = 1), and named by the same rule: it must beat the first alone by MARGIN_NONE
-    and the runner-up by MARGIN_RUNNER, and leave no significant gap; when the first did not beat its own
-    runner-up, the second must be that runner-up (``must_be``).
-
-    Which others are run (issue 47: a full-beam case in 15 min): every other candidate is first read on top of
-    the first by superposition of its first-stage runs (``_second_starts``, no runs; ``evaluated``, ``base``
-    and ``first_gaps`` are the first stage's).  The SECOND_SCREEN_TOP best, ``must_be`` and any whose read
-    chi^2 lies within MARGIN_RUNNER of the best calibrated one are calibrated by runs, each starting at its
-    read least and refined as in the first stage; the rest are ranked by the superposition's chi^2, marked so.
-    Where no other can be read so (no feature in common), every other is calibrated on its grid."""
-    null_chi2 = null["refit"].get(first.name) if null else None
-    offs = {e.name: e.off_value(model.config(conditions[0])) for e in others}
-    starts = _second_starts(others, evaluated, base, first_gaps, measured, offs)
-    by_name = {e.name: (s, v) for s, e, v in starts}
-    rows, cand2, evaluated2, ran = [], {}, {}, set()
-
-    def calibrate(batch):
-        grids = {e.name: [by_name[e.name][1]] for e in batch if e.name in by_name}
-        _, r, c, ev = _calibrate(conditions, batch, model, measured, first.overrides(value), grid_points,
-                                 "second effect+calibration", null_chi2, grids=grids or None)
-        rows.extend(r)
-        cand2.update(c)
-        evaluated2.update(ev)
-        ran.update(e.name for e in batch)
-
-    if not starts:
-        calibrate(list(others))
-    else:
-        calibrate([e for _, e, _ in starts[:SECOND_SCREEN_TOP]]
-                  + [e for _, e, _ in starts[SECOND_SCREEN_TOP:] if e.name == must_be])
-        while True:     # a candidate read within the runner-up margin of the best calibrated one is run too
-            best = min((r["chi2"] for r in rows), default=float("inf"))
-            near = [e for s, e, _ in starts if e.name not in ran and s < best + MARGIN_RUNNER]
-            if not near:
-                break
-            calibrate(near)
-        rows += [{"name": e.name, "parameters": {e.key: {"value": v, "unit": e.unit}}, "chi2": s,
-                  "gap_norm": float("nan"), "runs": 0, "how": "superposition of its first-stage runs (not run)"}
-                 for s, e, v in starts if e.name not in ran]
-    alone = f"{first.name} alone"
-    ranking2 = _ranked([{**first_row, "name": alone, "k": 1}], rows, 2, n)
-    best2, d_alone, d_runner2 = _lead(ranking2, alone)
-    stage = {"first": {"name": first.name, "parameters": _parameter(first, value)}, "ranking": ranking2,
-             "margins": {"vs_first_alone": d_alone, "vs_runner_up": d_runner2,
-                         "required_vs_first_alone": MARGIN_NONE, "required_vs_runner_up": MARGIN_RUNNER}}
-    if best2 is None:
-        return {"stage": stage, "named": None, "reason": "no second candidate could be calibrated"}
-    e2, v2, gaps2 = cand2[best2["name"]]
-    stage["best"] = e2.name
-    if d_alone < MARGIN_NONE or d_runner2 < MARGIN_RUNNER:
-        return {"stage": stage, "named": None,
-                "reason": _short_lead(f"the best second effect, {e2.name},", alone, d_alone, d_runner2)}
-    if must_be is not None and e2.name != must_be:
-        return {"stage": stage, "named": None,
-                "reason": (f"the best second effect, {e2.name}, is not {must_be}, which {first.name} did not beat "
-                           f"by the margin: the pair is not settled")}
-    # the first was calibrated without the second and took up some of its part: calibrated again with the
-    # second in place (one pass of coordinate descent; margins can only grow, the pair's chi^2 only fall)
-    _, _, refit, evaluated_refit = _calibrate(conditions, [first], model, measured, e2.overrides(v2), grid_points,
-                                              "refit first", grids={first.name: [value]})
-    v1 = value
-    if first.name in refit and chi2(refit[first.name][2])[0] < chi2(gaps2)[0]:
-        _, v1, gaps2 = refit[first.name]
-    stage["refit"] = {"effect": first.name, "value_before": value, "value_after": v1, "chi2_after": chi2(gaps2)[0]}
-    # the pair's remaining gap against the first's refit to noise draws: one parameter fewer than the pair
-    # had, so a little lenient (a fit of two takes about one more unit of chi^2 off noise than a fit of one)
-    sig2, p2 = significant(gaps2, null_chi2)
-    if sig2:
-        return {"stage": stage, "named": None,
-                "reason": f"with {e2.name} added the gap is still significant (p = {p2:.3g} < {ALPHA})"}
-    # each value's interval with the other held at its own (the second's from its calibration on top of the
-    # first, the first's from its refit with the second in place)
-    intervals = {}
-    for e, v, ev, fixed in ((e2, v2, evaluated2[e2.name], first.overrides(v1)),
-                            (first, v1, evaluated_refit[first.name], e2.overrides(v2))):
-        iv = interval(e, ev, measured, v, null=null)
-        if iv is not None:
-            intervals[e.key] = (iv, e, fixed)      # checked by the caller, in one batch with the other checks
-    return {"stage": stage, "named": (e2, v2, gaps2), "first_value": v1, "intervals": intervals,
-            "reason": (f"{e2.name} added on top beats {alone} by {d_alone:.3g} and the runner-up by {d_runner2:.3g} "
-                       f"(BIC, 2 parameters); {first.name} calibrated again with it in place, {value:.4g} -> {v1:.4g}; "
-                       f"the remaining gap has p = {p2:.3g}")}

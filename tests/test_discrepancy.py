@@ -379,15 +379,16 @@ def test_the_second_stage_runs_only_the_candidates_its_superposition_puts_in_rea
     its first-stage runs, and runs only those in reach.  With the whole library (four of its seven effects move
     nothing in the formulas) it names the same pair at the same values as the full grid of every other
     candidate does, with fewer runs."""
+    from discrepancy import pair as P
     from discrepancy import workflow as W
     hidden = ["friction.bead_bead=0.25", "bead.youngs_modulus_GPa=1.2"]
 
     def second_stage_runs(model):
-        return sum(n for label, n in model.asked.items() if label.startswith(("second effect", "refit first")))
+        return sum(n for label, n in model.asked.items() if label.startswith(("second effect", "pair together")))
     screened = CountingFormulaModel()
     res = W.run(formula_conditions(hidden), EF.select(None), screened, progress=lambda m: None,
                 next_test_conditions=0)
-    monkeypatch.setattr(W, "_second_starts", lambda *a, **k: [])     # every other candidate on its grid
+    monkeypatch.setattr(P, "second_starts", lambda *a, **k: [])     # every other candidate on its grid
     gridded = CountingFormulaModel()
     grid = W.run(formula_conditions(hidden), EF.select(None), gridded, progress=lambda m: None,
                  next_test_conditions=0)
@@ -398,6 +399,52 @@ def test_the_second_stage_runs_only_the_candidates_its_superposition_puts_in_rea
     read = [r for r in res["second_stage"]["ranking"] if r.get("how", "").startswith("superposition")]
     assert len(read) >= 3, res["second_stage"]["ranking"]         # the effects the formulas ignore are not run
     assert second_stage_runs(screened) < 0.6 * second_stage_runs(gridded), (screened.asked, gridded.asked)
+
+
+class InteractingModel(FormulaModel):
+    """The formulas with the bead friction and the edge radius acting on the same features and on each other
+    (a rounder edge lets the joints slide more: friction's share of the damping grows with it), as the hidden
+    edge radius and string loss do on the full beam (issue 47: one pass of coordinate descent left the second's
+    interval about the first's old value)."""
+
+    def features(self, cond, overrides):
+        cfg = self.config(cond, overrides)
+        mu = C.get(cfg, "friction.bead_bead") - 0.15
+        lg = math.log(C.get(cfg, "bead.youngs_modulus_GPa") / 0.571)
+        rp = C.get(cfg, "bead.edge_radius_mm") - 0.5
+        if cond.name == "a40":
+            return {"apparent_bending_modulus_MPa": 300 * (1 + 0.5 * lg - 0.3 * rp - 0.4 * mu),
+                    "loss_factor": 0.10 + 0.6 * mu * (1 + 1.5 * rp), "peak_force_N": 5 * (1 + 0.5 * mu - 0.2 * rp + 0.8 * mu * rp),
+                    "residual_displacement_mm": 0.4 + 2 * mu + 0.3 * rp, "W_D_J": 0.018 * (1 + 3 * mu * (1 + rp))}
+        return {"apparent_bending_modulus_MPa": 320 * (1 + 0.2 * lg - 0.8 * rp + 0.3 * mu * rp),
+                "loss_factor": 0.01 + 0.1 * mu * (1 + 2 * rp), "peak_force_N": 3 * (1 + 0.6 * lg - 0.3 * rp + 0.4 * mu),
+                "residual_displacement_mm": 0.05 + 0.2 * rp + 0.5 * mu * rp, "W_D_J": 0.001 * (1 + 2 * mu * (1 + rp))}
+
+
+def test_a_pair_that_acts_on_each_other_is_refined_together_and_its_intervals_hold_the_truth():
+    """Issue 47, item 2: two effects that move the same features and each other's share.  The pair is refined
+    together from the runs it has (a Gauss-Newton step by superposition onto its best run) and each value's
+    interval is the profile over the other key, checked by runs at its ends with the other where the profile
+    puts it.  Noise-free data of the truth: both values must come out at the truth and both intervals hold it."""
+    from discrepancy import workflow as W
+    from discrepancy.measured import Condition
+    truth = InteractingModel(["friction.bead_bead=0.3", "bead.edge_radius_mm=0.7"])
+    conds = []
+    for name, angle in (("a40", 40), ("a90", 90)):
+        c = Condition(name, Path("."), {"bead.cone_angle_deg": angle})
+        c.summary = {k: (v, 0.02 * abs(v)) for k, v in truth.features(c, []).items()}
+        conds.append(c)
+    res = W.run(conds, EF.select(FORMULA_EFFECTS), InteractingModel(), progress=lambda m: None, next_test_conditions=0)
+    assert res["verdict"] == "explained" and sorted(res["named_effects"]) == ["bead_friction", "edge_radius"], \
+        (res["reason"], res.get("second_stage", {}).get("ranking"))
+    assert len(res["second_stage"]["joint"]["path"]) >= 2, res["second_stage"]["joint"]
+    # friction alone goes to its bound (0.35) for the edge's share; the edge on top of it, 0.648; the pair, the truth
+    for key, true, span in (("friction.bead_bead", 0.3, 0.3), ("bead.edge_radius_mm", 0.7, 1.18)):
+        p = res["parameters"][key]
+        assert p["value"] == pytest.approx(true, abs=0.02 * span), (key, p, res["second_stage"]["joint"])
+        assert p["interval"][0] <= true <= p["interval"][1], (key, p)
+        assert p["how"].startswith("profile"), p
+        assert p["check_runs"] and all(r["within"] for r in p["check_runs"].values()), (key, p["check_runs"])
 
 
 class TieModel(FormulaModel):
@@ -533,9 +580,10 @@ def test_a_failed_grid_value_is_halved_towards_the_values_that_ran():
     assert res["verdict"] == "explained" and res["named_effect"] == "initial_misalignment", (res["reason"], res["ranking"])
     assert res["parameters"]["bead.seating_gap_mm"]["value"] == pytest.approx(0.031, abs=0.004)
     # halving: the failed value next to those that ran, towards the nearest of them; none when none ran
+    from discrepancy import calibration as CAL
     e = EF.LIBRARY["initial_misalignment"]
-    assert W._toward_feasible(e, [(0.0, {"a": {}}), (0.05, {"a": None}), (0.1, {"a": None})]) == [0.025]
-    assert W._toward_feasible(e, [(0.05, {"a": None}), (0.1, {"a": None})]) == []
+    assert CAL._toward_feasible(e, [(0.0, {"a": {}}), (0.05, {"a": None}), (0.1, {"a": None})]) == [0.025]
+    assert CAL._toward_feasible(e, [(0.05, {"a": None}), (0.1, {"a": None})]) == []
 
 
 def test_no_significant_discrepancy_still_says_what_the_data_lean_towards():

@@ -26,6 +26,7 @@ class Effect:
     meaning: str
     source: str                   # where the bounds come from
     switch: tuple[str, ...] = ()  # overrides that turn the extension on (its key then sets how much)
+    acts_only_with: tuple[tuple[str, object], ...] = ()   # (key, value) the model needs for the key to act at all
 
     @property
     def unit(self) -> str:
@@ -33,6 +34,17 @@ class Effect:
 
     def off_value(self, base_cfg: dict) -> float:
         return float(C.get(base_cfg, self.key))
+
+    def inert_on(self, cfg: dict) -> str | None:
+        """Why the effect's key acts nowhere in the model of ``cfg`` (a requirement of ``acts_only_with`` unmet),
+        or None.  Calibrating such a key costs runs that all give the same model, and lists it as not excluded
+        whatever the data: the workflow leaves it out instead, in one line."""
+        for key, want in self.acts_only_with:
+            have = C.get(cfg, key)
+            if have != want:
+                shown = lambda x: str(x).lower() if isinstance(x, bool) else str(x)
+                return f"{self.key} acts nowhere unless {key} = {shown(want)} (this configuration has {shown(have)})"
+        return None
 
     def overrides(self, value: float) -> list[str]:
         return list(self.switch) + [f"{self.key}={value:.4g}"]
