@@ -207,7 +207,8 @@ def summary(res: dict, truth: dict | None = None) -> list[str]:
     if cost:
         lines.append(f"cost: {cost['wall_s']:.0f} s of workflow ({res['command_wall_s']:.0f} s the whole command), "
                      f"{cost['runs']} runs, {cost['from_cache']} read from the cache; by stage: "
-                     + "; ".join(f"{r['stage']} {r['wall_s']:.0f} s / {r['runs']} runs" for r in cost["stages"]))
+                     + "; ".join(f"{r['stage']} {r['wall_s']:.0f} s / {r['runs']} runs" for r in cost["stages"])
+                     + (f"; the workflow's code at {res['code_commit'][:7]}" if res.get("code_commit") else ""))
     return lines
 
 

@@ -132,6 +132,8 @@ def main(argv=None) -> int:
     result["conditions"] = {c.name: {"settings": c.settings, "curves": c.curve_files,
                                      "summary": sorted(c.summary)} for c in conditions}
     result["base_config_hash"] = C.config_hash(base_cfg)
+    from ccpj.io import git_commit
+    result["code_commit"] = git_commit()
     del result["candidates"]
     write_text(args.out / "model.toml", "# base configuration" + (f" with {named} added by the discrepancy workflow"
                                                                   if named else " (no effect named)") + "\n"

@@ -93,6 +93,7 @@ def second_effect(conditions, others, model, measured, first, value, first_row, 
     offs = {e.name: e.off_value(model.config(conditions[0])) for e in others}
     starts = second_starts(others, evaluated, base, first_gaps, measured, offs)
     by_name = {e.name: (s, v) for s, e, v, _ in starts}
+    read_chi2 = {e.name: s for s, e, _, _ in starts}
     rows, cand2, evaluated2, ran = [], {}, {}, set()
 
     def calibrate(batch):
@@ -110,8 +111,10 @@ def second_effect(conditions, others, model, measured, first, value, first_row, 
     else:
         calibrate([e for _, e, _, _ in starts[:SECOND_SCREEN_TOP]]
                   + [e for _, e, _, _ in starts[SECOND_SCREEN_TOP:] if e.name == must_be])
+        # the reading's error from this first batch only: an error measured on a candidate run for being in reach
+        # would widen the reach again, and on 70 N hidden it ran all five others (16 runs where 6 would do)
+        read_error = _read_error(starts, rows)
         while True:     # a candidate read within reach of the best calibrated one is run too
-            read_error = _read_error(starts, rows)
             best = min((r["chi2"] for r in rows), default=float("inf"))
             near = [e for s, e, _, _ in starts if e.name not in ran and s < best + MARGIN_RUNNER + read_error]
             if not near:
@@ -122,6 +125,9 @@ def second_effect(conditions, others, model, measured, first, value, first_row, 
                   "how": (f"superposition of its first-stage runs (not run: read beyond reach, MARGIN_RUNNER + "
                           f"the reading's error on the candidates run, {read_error:.3g})")}
                  for s, e, v, _ in starts if e.name not in ran]
+    for r in rows:
+        if r["name"] in read_chi2:
+            r["read_chi2"] = read_chi2[r["name"]]
     alone = f"{first.name} alone"
     ranking2 = _ranked([{**first_row, "name": alone, "k": 1}], rows, 2, n)
     best2, d_alone, d_runner2 = _lead(ranking2, alone)
@@ -140,10 +146,13 @@ def second_effect(conditions, others, model, measured, first, value, first_row, 
         return {"stage": stage, "named": None,
                 "reason": (f"the best second effect, {e2.name}, is not {must_be}, which {first.name} did not beat "
                            f"by the margin: the pair is not settled")}
+    # a pair whose best run and whose surface's least both lie past twice the largest chi^2 its noise draws reach
+    # cannot leave a gap within the noise: its refinement's runs would not change the verdict
+    far = 2.0 * float(np.max(null_chi2)) if null_chi2 is not None else None
     pair = refine_pair(conditions, model, measured, (first, evaluated[first.name]), (e2, evaluated2[e2.name]),
-                       (value, v2, gaps2), (value, offs[e2.name], first_gaps), null)
+                       (value, v2, gaps2), (value, offs[e2.name], first_gaps), null, hopeless_above=far)
     v1, v2, gaps2 = pair["values"][0], pair["values"][1], pair["gaps"]
-    stage["joint"] = {k: pair[k] for k in ("path", "runs")}
+    stage["joint"] = {k: pair[k] for k in ("path", "runs", "stopped")}
     # the pair's remaining gap against the first's refit to noise draws: one parameter fewer than the pair
     # had, so a little lenient (a fit of two takes about one more unit of chi^2 off noise than a fit of one)
     sig2, p2 = significant(gaps2, null_chi2)
@@ -260,26 +269,33 @@ def _profile_interval(effect, values, profile, other_values, other_best, delta, 
             "how": "profile of the pair's surface (the other key at its best for each value)"}
 
 
-def refine_pair(conditions, model, measured: dict, axis1, axis2, start, b, null: dict | None) -> dict:
+def refine_pair(conditions, model, measured: dict, axis1, axis2, start, b, null: dict | None,
+                hopeless_above: float | None = None) -> dict:
     """The pair refined together from ``start`` = (v1, v2, gaps of their run) (module note).  ``axis1``,
     ``axis2``: (effect, its runs along its key); ``b``: (b1, b2, gaps of its run), where the axes cross (the
-    first at its first-stage value, the second off).  Returns {"values": (v1, v2), "gaps", "path": [(v1, v2, chi^2
+    first at its first-stage value, the second off).  ``hopeless_above``: no run while the anchor's chi^2 and the
+    surface's least both exceed it (``stopped``: why the refinement ran no more).  Returns {"values": (v1, v2), "gaps", "path": [(v1, v2, chi^2
     of the run)], "runs", "intervals": (the first's, the second's) or None each}."""
     (e1, _), (e2, _) = axis1, axis2
     deltas = (rejection_delta(null, e1.name), rejection_delta(null, e2.name))
     anchor = start
     path, runs = [(start[0], start[1], chi2(start[2])[0])], 0
     cross = {"b": (b[0], b[1]), "features": _model_features(b[2]), "runs": []}
-    surface = None
+    surface, stopped = None, "the surface promises less than REFINE_GAIN below the pair's best run"
     for it in range(REFINE + 1):
         surface = _surface_in_valley(axis1, axis2, cross, (anchor[0], anchor[1], _model_features(anchor[2])),
                                      measured, deltas)
         if surface is None or it == REFINE:
+            stopped = "no surface (too few runs)" if surface is None else f"{REFINE} runs"
             break
         v1s, v2s, total = surface
         i, j = np.unravel_index(int(np.argmin(total)), total.shape)
         x1, x2 = float(f"{v1s[i]:.4g}"), float(f"{v2s[j]:.4g}")
         s_anchor = chi2(anchor[2])[0]
+        if hopeless_above is not None and min(s_anchor, float(total[i, j])) > hopeless_above:
+            stopped = (f"hopeless: the best run's chi^2 {s_anchor:.4g} and the surface's least {float(total[i, j]):.4g} "
+                       f"both exceed {hopeless_above:.4g}, twice the largest its noise draws reach")
+            break
         if s_anchor - float(total[i, j]) < REFINE_GAIN or (x1, x2) == (anchor[0], anchor[1]):
             break
         feats = model.evaluate([(c, e1.overrides(x1) + e2.overrides(x2)) for c in conditions], "pair together")
@@ -287,11 +303,13 @@ def refine_pair(conditions, model, measured: dict, axis1, axis2, start, b, null:
         fc = {c.name: f for c, f in zip(conditions, feats)}
         if not _ran(fc):
             path.append((x1, x2, float("inf")))
+            stopped = "a run failed"
             break
         gaps = {cn: compare(measured[cn], f) for cn, f in fc.items()}
         path.append((x1, x2, chi2(gaps)[0]))
         cross["runs"].append((x1, x2, _model_features(gaps)))
         if chi2(gaps)[0] >= s_anchor:
+            stopped = "the surface's least ran no better than the pair's best run"
             break           # the first-order reading is off here: the anchor stays the pair's best run
         anchor = (x1, x2, gaps)
     intervals = (None, None)
@@ -299,4 +317,5 @@ def refine_pair(conditions, model, measured: dict, axis1, axis2, start, b, null:
         v1s, v2s, total = surface
         intervals = (_profile_interval(e1, v1s, total.min(axis=1), v2s, total.argmin(axis=1), deltas[0], anchor[0]),
                      _profile_interval(e2, v2s, total.min(axis=0), v1s, total.argmin(axis=0), deltas[1], anchor[1]))
-    return {"values": (anchor[0], anchor[1]), "gaps": anchor[2], "path": path, "runs": runs, "intervals": intervals}
+    return {"values": (anchor[0], anchor[1]), "gaps": anchor[2], "path": path, "runs": runs, "intervals": intervals,
+            "stopped": stopped}

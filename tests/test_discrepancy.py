@@ -447,6 +447,21 @@ def test_a_pair_that_acts_on_each_other_is_refined_together_and_its_intervals_ho
         assert p["check_runs"] and all(r["within"] for r in p["check_runs"].values()), (key, p["check_runs"])
 
 
+def test_a_pair_that_cannot_close_the_gap_is_not_refined():
+    """Issue 47, item 1: data that no pair of the library explains (a friction of 0.25 hidden, and the residual
+    travel and the loop's area moved in a pattern none of its effects makes): the second stage names nothing, and
+    the pair's refinement runs nothing, since its best run and its surface's least both lie past twice the
+    largest chi^2 its noise draws reach (70 N hidden on the full beam spent 2 runs there for "unexplained")."""
+    from discrepancy import workflow as W
+    model = CountingFormulaModel()
+    res = W.run(formula_conditions(["friction.bead_bead=0.25"], scale={"residual_displacement_mm": 2.0, "W_D_J": 0.5}),
+                EF.select(FORMULA_EFFECTS), model, progress=lambda m: None, next_test_conditions=0)
+    assert res["verdict"] == "unexplained" and res["named_effects"] == [], res["reason"]
+    joint = res["second_stage"]["joint"]
+    assert joint["runs"] == 0 and joint["stopped"].startswith("hopeless"), joint
+    assert "pair together" not in model.asked, model.asked
+
+
 class TieModel(FormulaModel):
     """The formulas with the bead modulus and the edge radius acting alike: every feature depends on them only
     through ln(E / 0.571 GPa) - 0.6 (Rp - 0.5 mm), so that no test these formulas can run tells them apart;
