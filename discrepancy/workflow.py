@@ -335,35 +335,32 @@ def run(conditions, effects, model, grid_points: int = GRID_POINTS, progress=pri
     listed = not_excluded([e for e in effects if e.name not in named], evaluated, base_by_cond, reference,
                           measured, offs, null=null)
     n_next = NT.DEFAULT_SEARCHED if next_test_conditions is None else next_test_conditions
-    # the named values' interval checks and the not-excluded checks (and a tie's next-test runs, which need none of
-    # them) in one batch (each batch's last runs leave a worker idle); the next test is then searched only for the
-    # listed effects that their own check kept: on 70 N hidden it searched 4 conditions for 4 listed effects, 3 of
-    # which their checks excluded (20 runs where 4 x 2 would do)
+    # the named values' interval checks, the not-excluded checks and the next test's runs depend on none of each
+    # other: one batch (each batch's last runs leave a worker idle), then each reads its runs from the cache
     batch = [pt for e, fixed_e in interval_checks for pt in check_interval_points(e, parameters[e.key], conditions,
                                                                                  fixed_e)]
     batch += check_not_excluded_points(listed, effects, conditions, fixed)
-    if n_next > 0 and verdict == "ambiguous":
-        batch += NT.tied_points(conditions, fixed, result["tied_effects"], effects, n_next)[2]
+    if n_next > 0:
+        batch += (NT.tied_points(conditions, fixed, result["tied_effects"], effects, n_next)[2]
+                  if verdict == "ambiguous" else NT.search_points(conditions, fixed, listed, effects, n_next)[2]
+                  if listed else [])
     if batch:
-        model.evaluate(batch, "checks")
+        model.evaluate(batch, "checks and next test")
     for e, fixed_e in interval_checks:
         parameters[e.key]["check_runs"] = check_interval(e, parameters[e.key], conditions, model, measured, fixed_e,
                                                          "interval")
     extra_runs = check_not_excluded(listed, effects, conditions, model, measured, fixed)
     extra_runs += sum(len(p.get("check_runs", {})) * len(conditions) for p in parameters.values())
     result["not_excluded"] = listed
-    cost.mark("interval and not-excluded checks, one batch")
-    kept = [x for x in listed if x.get("check", {}).get("within", True)]
+    cost.mark("interval and not-excluded checks and the next test's runs, one batch")
     if n_next <= 0:
         nxt = None
     elif verdict == "ambiguous":      # the test that tells the tied effects apart, not one against the model as it is
         nxt = NT.search_tied(conditions, model, measured, fixed, result["tied_effects"], effects, n_next, progress)
     else:
-        nxt = NT.search(conditions, model, measured, fixed, kept, effects, n_next, progress)
-        if nxt is not None and len(kept) < len(listed):
-            nxt["left_out_by_their_checks"] = [x["name"] for x in listed if x not in kept]
+        nxt = NT.search(conditions, model, measured, fixed, listed, effects, n_next, progress)
     result["next_test"] = nxt
-    cost.mark("the next test's runs and its choice")
+    cost.mark("the next test chosen")
     result["cost"] = cost.table()
     extra_runs += nxt["runs"] if nxt else 0
     result["runs_beyond_the_first_stage"] = {"intervals, not_excluded and next_test": extra_runs,
