@@ -22,7 +22,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from ccpj import config as C  # noqa: E402
 from ccpj.cli import run_main  # noqa: E402
-from ccpj.io import write_json, write_text  # noqa: E402
+from ccpj.io import git_commit, write_json, write_text  # noqa: E402
 
 
 def runnable_effects(effects, conditions, model) -> tuple[list, dict]:
@@ -132,7 +132,6 @@ def main(argv=None) -> int:
     result["conditions"] = {c.name: {"settings": c.settings, "curves": c.curve_files,
                                      "summary": sorted(c.summary)} for c in conditions}
     result["base_config_hash"] = C.config_hash(base_cfg)
-    from ccpj.io import git_commit
     result["code_commit"] = git_commit()
     del result["candidates"]
     write_text(args.out / "model.toml", "# base configuration" + (f" with {named} added by the discrepancy workflow"

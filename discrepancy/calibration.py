@@ -37,7 +37,6 @@ MARGIN_NONE = 10.0
 MARGIN_RUNNER = 6.0
 
 
-
 def significant(gaps: dict, null_chi2: np.ndarray | None = None) -> tuple[bool, float]:
     """Is the gap more than noise?  p from ``null_chi2`` (the chi^2 of noise draws, discrepancy/null.py:
     a fit's remaining gap against the same fit to noise of the measured kind) when given, else from the
@@ -53,6 +52,7 @@ def significant(gaps: dict, null_chi2: np.ndarray | None = None) -> tuple[bool, 
 def drawn_p(null: np.ndarray, observed: float) -> float:
     """The p value of ``observed`` against draws of its null: (1 + #{draw >= observed}) / (1 + draws)."""
     return float((1 + np.sum(null >= observed)) / (1 + len(null)))
+
 
 def _best_run_chi2(evaluated: list, measured: dict) -> float:
     return min((_chi2_of(f, measured) for _, f in evaluated), default=float("inf"))

@@ -35,8 +35,8 @@ import numpy as np
 from discrepancy.calibration import (GRID_POINTS, MARGIN_NONE, MARGIN_RUNNER, REFINE, REFINE_GAIN, _calibrate, _lead,
                                      _model_features, _ranked, _short_lead, significant)
 from discrepancy.features import FEATURES, chi2, compare, total_sigma
-from discrepancy.profile import (ALPHA, _ran, _u, axis_interpolant, keyed_chi2, rejection_delta,
-                                 superposed_chi2)
+from discrepancy.profile import (ALPHA, _ran, _u, axis_interpolant, key_values, keyed_chi2, rejection_delta,
+                                 stretch, superposed_chi2)
 
 SECOND_SCREEN_TOP = 1   # second-stage candidates calibrated by runs at least; the others by reach (module note)
 PAIR_COARSE = 81        # points a key of the pair's surface over its bounds, to find the valley
@@ -170,10 +170,6 @@ def second_effect(conditions, others, model, measured, first, value, first_row, 
                        f"the remaining gap has p = {p2:.3g}")}
 
 
-def _key_values(effect, lo: float, hi: float, n: int) -> np.ndarray:
-    return np.geomspace(lo, hi, n) if effect.log_scale else np.linspace(lo, hi, n)
-
-
 def pair_surface(axis1, axis2, cross: dict, anchor, measured: dict, values1: np.ndarray, values2: np.ndarray):
     """chi^2 of the pair at every (values1[i], values2[j]) (module note).  ``axis1``, ``axis2``: (effect, its runs
     [(value, {condition: features})]); ``cross``: where the axes cross, ``b`` = (b1, b2) with its run's features
@@ -232,15 +228,15 @@ def _surface_in_valley(axis1, axis2, cross, anchor, measured, deltas):
     one over every coarse point within PAIR_BOX_DELTA x the larger rejection delta of the least (a cell more
     each side).  Returns (values1, values2, chi^2) or None."""
     (e1, _), (e2, _) = axis1, axis2
-    c1 = _key_values(e1, *e1.bounds, PAIR_COARSE)
-    c2 = _key_values(e2, *e2.bounds, PAIR_COARSE)
+    c1 = key_values(e1, *e1.bounds, PAIR_COARSE)
+    c2 = key_values(e2, *e2.bounds, PAIR_COARSE)
     coarse = pair_surface(axis1, axis2, cross, anchor, measured, c1, c2)
     if coarse is None or not np.isfinite(coarse).any():
         return None
     i, j = np.nonzero(coarse <= coarse.min() + PAIR_BOX_DELTA * max(deltas))
     lo1, hi1 = c1[max(i.min() - 1, 0)], c1[min(i.max() + 1, PAIR_COARSE - 1)]
     lo2, hi2 = c2[max(j.min() - 1, 0)], c2[min(j.max() + 1, PAIR_COARSE - 1)]
-    v1, v2 = _key_values(e1, lo1, hi1, PAIR_FINE), _key_values(e2, lo2, hi2, PAIR_FINE)
+    v1, v2 = key_values(e1, lo1, hi1, PAIR_FINE), key_values(e2, lo2, hi2, PAIR_FINE)
     return v1, v2, pair_surface(axis1, axis2, cross, anchor, measured, v1, v2)
 
 
@@ -248,15 +244,7 @@ def _profile_interval(effect, values, profile, other_values, other_best, delta, 
     """The interval of one key of the pair from its profile (least chi^2 over the other key for each value): the
     connected stretch within ``delta`` of the least that holds ``value`` (or the least, where the profile rejects
     ``value``), with the other key's best at each end (``other_at``).  Shaped as profile.interval's."""
-    inside = profile <= profile.min() + delta
-    at_value = int(np.argmin(np.abs(np.array([_u(effect, x) for x in values]) - _u(effect, value))))
-    k = at_value if inside[at_value] else int(np.argmin(profile))
-    a = b = k
-    while a > 0 and inside[a - 1]:
-        a -= 1
-    while b < len(values) - 1 and inside[b + 1]:
-        b += 1
-    a, b = min(a, at_value), max(b, at_value)
+    a, b, inside, at_value = stretch(effect, values, profile, delta, value)
     lo, hi = effect.bounds
     at_bound = {"low": abs(values[a] - lo) <= 1e-9 * max(abs(lo), 1.0),
                 "high": abs(values[b] - hi) <= 1e-9 * max(abs(hi), 1.0)}

@@ -43,10 +43,14 @@ def surrogate_best(effect, evaluated: list, measured: dict) -> float:
     return _surrogate(effect, evaluated, measured)[0]
 
 
+def key_values(effect, lo: float, hi: float, n: int) -> np.ndarray:
+    """n values of the key from lo to hi, evenly on its calibration scale (log-spaced for a modulus)."""
+    return np.geomspace(lo, hi, n) if effect.log_scale else np.linspace(lo, hi, n)
+
+
 def _dense_values(effect) -> np.ndarray:
-    """The DENSE values of the key the surrogate is read at (log-spaced for a modulus)."""
-    lo, hi = effect.bounds
-    return np.geomspace(lo, hi, DENSE) if effect.log_scale else np.linspace(lo, hi, DENSE)
+    """The DENSE values of the key the surrogate is read at."""
+    return key_values(effect, *effect.bounds, DENSE)
 
 
 def _surrogate(effect, evaluated: list, measured: dict) -> tuple[float, float]:
@@ -158,23 +162,30 @@ def interval(effect, evaluated: list, measured: dict, value: float, level: float
         return None
     v, total = prof
     delta = rejection_delta(null, effect.name, level)
-    inside = total <= total.min() + delta
-    at_value = int(np.argmin(np.abs(np.log(v / value) if effect.log_scale else v - value)))
-    j = at_value if inside[at_value] else int(np.argmin(total))
+    a, b, inside, at_value = stretch(effect, v, total, delta, value)
+    return {"interval": [float(f"{v[a]:.4g}"), float(f"{v[b]:.4g}")], "level": level, "delta_chi2": delta,
+            "chi2_min_surrogate": float(total.min()), "surrogate_rejects_value": bool(not inside[at_value]),
+            "open_at": [side for side, k in (("low", a == 0), ("high", b == len(v) - 1)) if k]}
+
+
+def stretch(effect, values: np.ndarray, chi: np.ndarray, delta: float, value: float):
+    """The connected stretch of ``values`` whose ``chi`` lies within ``delta`` of its least and that holds
+    ``value`` (or the least, where ``value`` itself is rejected), reaching ``value`` in any case: (first index,
+    last index, the within mask, the index nearest ``value``)."""
+    inside = chi <= chi.min() + delta
+    at_value = int(np.argmin(np.abs(np.array([_u(effect, x) for x in values]) - _u(effect, value))))
+    j = at_value if inside[at_value] else int(np.argmin(chi))
     a = b = j
     while a > 0 and inside[a - 1]:
         a -= 1
-    while b < len(v) - 1 and inside[b + 1]:
+    while b < len(values) - 1 and inside[b + 1]:
         b += 1
     # The calibrated value is the best of the runs themselves; where the surrogate, interpolated between runs,
     # rejects it, the surrogate is not the model there (its least lies between runs that disagree with it), and
     # the interval reaches the calibrated value rather than exclude the estimate it belongs to (issue 48: with
     # the string's loss pinned by a tensile test, the surrogate's stretch was 0.042-0.04425 about a fit of
     # 0.03975, and the runs at both its ends had chi^2 92-97 against its bound 58)
-    a, b = min(a, at_value), max(b, at_value)
-    return {"interval": [float(f"{v[a]:.4g}"), float(f"{v[b]:.4g}")], "level": level, "delta_chi2": delta,
-            "chi2_min_surrogate": float(total.min()), "surrogate_rejects_value": bool(not inside[at_value]),
-            "open_at": [side for side, k in (("low", a == 0), ("high", b == len(v) - 1)) if k]}
+    return min(a, at_value), max(b, at_value), inside, at_value
 
 
 def _interval_ends(iv: dict) -> list:
